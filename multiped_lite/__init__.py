@@ -1,0 +1,1 @@
+"""multiped-lite: logical-probabilistic adaptive control of a modular multiped robot."""
