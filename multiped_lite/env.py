@@ -1,0 +1,192 @@
+"""The gymnasium environment: the paper's inputs, outputs and step-cycle reward.
+
+``make_env("bullet" | "lite", spec=RobotSpec(...), **options)`` returns a `MultipedEnv`.
+
+* **action** (`MultiDiscrete`): one output level per module, 0 .. n_levels-1.
+* **observation** (`MultiDiscrete([n_levels, n_levels])`): the neurons' shared input, the
+  state of module 1's limbs as in the paper: ``[level_now, level_prev]``, module 1's
+  *measured* limb angle quantized to the nearest level after this tick and after the
+  previous one. The pair makes the phase of a cycle observable: holding a level and
+  arriving at it look different. After reset both are the rest level 0.
+* **reward** returned by `step`: the dense forward progress of this tick (metres along the
+  initial heading), for standard RL baselines. The paper's reward is in
+  ``info["cycle"]``: ``None``, or the cycle that this tick closed
+  (``first_tick``, ``last_tick``, ``ticks``, ``distance_m``, ``r``, ``empty``, ``capped``);
+  every tick from first to last gets ``r`` (see `multiped_lite.reward`).
+* ``info`` also has ``tick``, ``forward_m`` (displacement since reset along the initial
+  heading), ``yaw_deg`` (heading change since reset), ``progress_m`` and ``levels``
+  (every module's measured level).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from multiped_lite.reward import StepCycleReward
+from multiped_lite.robot import RobotSpec
+from multiped_lite.sim.base import Simulator
+
+SIMULATORS = ("lite", "bullet")
+
+
+def make_simulator(name: str, spec: RobotSpec, **options: Any) -> Simulator:
+    """Build a physics backend by name: ``"bullet"`` (3D reference) or ``"lite"`` (2.5D)."""
+    if name == "bullet":
+        from multiped_lite.sim.bullet import BulletSimulator
+
+        return BulletSimulator(spec, **options)
+    if name == "lite":
+        from multiped_lite.sim.lite import LiteSimulator
+
+        return LiteSimulator(spec, **options)
+    raise ValueError(f"unknown simulator {name!r}: use one of {', '.join(SIMULATORS)}")
+
+
+class MultipedEnv(gym.Env):
+    """The multiped robot as a gymnasium environment (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        sim: str = "lite",
+        spec: RobotSpec | None = None,
+        *,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (320, 240),
+        max_ticks: int | None = None,
+        max_cycle_ticks: int = 12,
+        cycle_rule: str = "start",
+        reward_divisor: str = "paper",
+        capped_reward: str = "formula",
+        gui: bool = False,
+    ) -> None:
+        if spec is None:
+            spec = RobotSpec()
+        if not isinstance(spec, RobotSpec):
+            raise ValueError(f"spec must be a RobotSpec, got {type(spec).__name__}")
+        if sim not in SIMULATORS:
+            raise ValueError(f"unknown simulator {sim!r}: use one of {', '.join(SIMULATORS)}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r}: use None or 'rgb_array'")
+        if max_ticks is not None and (isinstance(max_ticks, bool) or int(max_ticks) < 1):
+            raise ValueError(f"max_ticks={max_ticks!r} must be a positive integer or None")
+        self.robot = spec
+        self.sim_name = sim
+        self.render_mode = render_mode
+        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.max_ticks = max_ticks
+        self.cycles = StepCycleReward(
+            start_level=0,
+            max_cycle_ticks=max_cycle_ticks,
+            cycle_rule=cycle_rule,
+            divisor=reward_divisor,
+            capped_reward=capped_reward,
+        )
+        n, k = spec.n_modules, spec.n_levels
+        self.action_space = spaces.MultiDiscrete(np.full(n, k, dtype=np.int64))
+        self.observation_space = spaces.MultiDiscrete(np.array([k, k], dtype=np.int64))
+        self.metadata = {**self.metadata, "render_fps": 1.0 / spec.tick_s}
+        options = {"gui": True} if gui else {}
+        self.sim = make_simulator(sim, spec, **options)
+        self._start()
+
+    # --- gymnasium API -------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"reset() takes no options, got {sorted(options)}")
+        self.sim.reset(seed)
+        self._start()
+        return self._obs(), self._info(progress=0.0, cycle=None)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        levels = self._check_action(action)
+        self.sim.step(levels)
+        self.tick += 1
+        self._levels = self._measure_levels()
+        self._prev_level, self._level = self._level, int(self._levels[0])
+        fwd_before = self._forward
+        self._forward, self._yaw = self._pose()
+        progress = self._forward - fwd_before
+        cycle = self.cycles.update(self.tick, self._level, self._forward)
+        truncated = self.max_ticks is not None and self.tick >= self.max_ticks
+        return self._obs(), float(progress), False, truncated, self._info(progress, cycle)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        return self.sim.render(*self.render_size)
+
+    def close(self) -> None:
+        self.sim.close()
+
+    # --- internals -----------------------------------------------------------------
+    def _start(self) -> None:
+        pose = self.sim.body_pose()
+        self._origin = (pose.x, pose.y, pose.yaw)
+        self.tick = 0
+        self._levels = self._measure_levels()
+        self._level = self._prev_level = int(self._levels[0])
+        self._forward, self._yaw = 0.0, 0.0
+        self.cycles.reset(self._level, 0.0)
+
+    def _measure_levels(self) -> np.ndarray:
+        angles = self.sim.limb_angles()
+        return np.array([self.robot.quantize(i, a) for i, a in enumerate(angles)], dtype=np.int64)
+
+    def _pose(self) -> tuple[float, float]:
+        p = self.sim.body_pose()
+        x0, y0, yaw0 = self._origin
+        forward = (p.x - x0) * math.cos(yaw0) + (p.y - y0) * math.sin(yaw0)
+        dyaw = (p.yaw - yaw0 + math.pi) % (2 * math.pi) - math.pi
+        return float(forward), float(math.degrees(dyaw))
+
+    def _obs(self) -> np.ndarray:
+        return np.array([self._level, self._prev_level], dtype=np.int64)
+
+    def _info(self, progress: float, cycle: dict | None) -> dict:
+        return {
+            "tick": self.tick,
+            "forward_m": self._forward,
+            "yaw_deg": self._yaw,
+            "progress_m": float(progress),
+            "levels": self._levels.copy(),
+            "cycle": cycle,
+        }
+
+    def _check_action(self, action: Any) -> np.ndarray:
+        n, k = self.robot.n_modules, self.robot.n_levels
+        a = np.asarray(action)
+        if a.dtype == object or not (
+            np.issubdtype(a.dtype, np.integer) and a.dtype != np.bool_
+        ):
+            raise ValueError(
+                f"action must be integers (one level index per module), got dtype {a.dtype}: "
+                f"{action!r}"
+            )
+        if a.shape != (n,):
+            raise ValueError(
+                f"action must have shape ({n},), one level per module, got shape {a.shape}"
+            )
+        if a.min() < 0 or a.max() >= k:
+            raise ValueError(f"action {a.tolist()} has a level outside 0..{k - 1}")
+        return a.astype(np.int64)
+
+
+def make_env(sim: str = "lite", spec: RobotSpec | None = None, **options: Any) -> MultipedEnv:
+    """The multiped environment on simulator `sim` ("lite" or "bullet").
+
+    >>> env = make_env("bullet")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.tolist(), info["tick"]
+    ([0, 0], 0)
+    """
+    return MultipedEnv(sim, spec, **options)

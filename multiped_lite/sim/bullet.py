@@ -1,0 +1,266 @@
+"""The 3D reference model: PyBullet, real contacts, gravity and position-controlled motors.
+
+The body is one rigid multibody base (a compound of the module boxes, origin at the centre
+of the row) with two revolute limbs per module. S limbs turn about the forward axis (tip
+down lifts the body); L limbs turn about the vertical axis (the foot sweeps). Left and right
+limbs of a module get the same target in the spec's convention; their joint axes are
+mirrored so the motions mirror each other.
+
+Measured pitfalls this follows (DESIGN.md §1): the MLCP Dantzig solver (the default
+solver makes the symmetric robot yaw); the world is rebuilt on every reset (bitwise
+determinism); rendering (TinyRenderer) happens only when asked.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import math
+import os
+import sys
+
+import numpy as np
+
+from multiped_lite.robot import RobotSpec
+from multiped_lite.sim.base import BodyPose, Simulator
+
+PHYSICS_HZ = 240  # physics steps per simulated second
+SETTLE_S = 0.5  # simulated seconds the robot settles at reset before tick 0
+# Friction scaling in each limb's own frame (x, y, z). Limb tips roll freely along the
+# limb (y), like a small roller: a straight limb's tip slides sideways when the limb swings
+# down under load and an L foot slides along its arm as the arm sweeps. With Bullet's
+# box-shaped (pyramid) friction, such sliding gives heading-dependent torques that turn
+# a symmetric gait to 45 degrees within 50 cycles (measured); rollers remove the artefact.
+GLOBAL_CFM = 1e-6  # constraint softness of the MLCP Dantzig solver
+S_TIP_ROLLER = (1.0, 0.0, 0.0)
+L_FOOT_ROLLER = (1.0, 0.0, 1.0)
+
+_COLORS = {"body": (0.75, 0.75, 0.78, 1), "S": (0.20, 0.45, 0.85, 1), "L": (0.90, 0.50, 0.15, 1)}
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence what PyBullet's C code prints on stdout (it would corrupt `--json` output)."""
+    try:
+        fd = sys.__stdout__.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (embedded)
+        yield
+        return
+    libc = ctypes.CDLL(None)
+    sys.__stdout__.flush()
+    saved = os.dup(fd)
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), fd)
+        try:
+            yield
+        finally:
+            libc.fflush(None)
+            os.dup2(saved, fd)
+            os.close(saved)
+
+
+def _import_pybullet():
+    try:
+        with _quiet_stdout():
+            import pybullet
+            from pybullet_utils import bullet_client
+    except ImportError as e:  # pragma: no cover - depends on the install
+        raise ImportError(
+            "the 'bullet' simulator needs PyBullet: pip install pybullet "
+            "(or pip install multiped-lite, which depends on it)"
+        ) from e
+    return pybullet, bullet_client
+
+
+class BulletSimulator(Simulator):
+    """PyBullet model of the multiped (`DIRECT` mode unless ``gui=True``)."""
+
+    name = "bullet"
+
+    def __init__(self, spec: RobotSpec, *, gui: bool = False) -> None:
+        super().__init__(spec)
+        self._p, bc = _import_pybullet()
+        mode = self._p.GUI if gui else self._p.DIRECT
+        with _quiet_stdout():
+            self._client = bc.BulletClient(connection_mode=mode)
+        self._robot = -1
+        self._substeps = max(1, round(spec.tick_s * PHYSICS_HZ))
+        self._signs = np.ones(2 * spec.n_modules)
+        self.reset()
+
+    # --- world ---------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> None:
+        pb, c, s = self._p, self._client, self.spec
+        c.resetSimulation()
+        c.setGravity(0, 0, -9.81)
+        with _quiet_stdout():
+            c.setPhysicsEngineParameter(
+                fixedTimeStep=1.0 / PHYSICS_HZ,
+                numSolverIterations=50,
+                constraintSolverType=pb.CONSTRAINT_SOLVER_LCP_DANTZIG,
+                globalCFM=GLOBAL_CFM,
+                deterministicOverlappingPairs=1,
+            )
+        plane = c.createCollisionShape(pb.GEOM_PLANE)
+        ground = c.createMultiBody(0, plane)
+        c.changeDynamics(ground, -1, lateralFriction=1.0)
+        self._robot = self._build()
+        self._joint_ids = list(range(2 * s.n_modules))
+        self._targets = s.target_angles(np.zeros(s.n_modules, dtype=int))
+        for j in self._joint_ids:
+            c.resetJointState(self._robot, j, float(self._targets[j // 2]))
+        self._drive(self._targets)
+        for _ in range(round(SETTLE_S * PHYSICS_HZ)):
+            c.stepSimulation()
+
+    def _build(self) -> int:
+        pb, c, s = self._p, self._client, self.spec
+        n = s.n_modules
+        xs = s.module_offsets_m()
+        xs = xs - xs.mean()  # base origin at the centre of the row
+        half = [s.module_length_m / 2, s.module_width_m / 2, s.module_height_m / 2]
+        body_col = c.createCollisionShapeArray(
+            [pb.GEOM_BOX] * n,
+            halfExtents=[half] * n,
+            collisionFramePositions=[[x, 0, 0] for x in xs],
+        )
+        body_vis = c.createVisualShapeArray(
+            [pb.GEOM_BOX] * n,
+            halfExtents=[half] * n,
+            visualFramePositions=[[x, 0, 0] for x in xs],
+            rgbaColors=[_COLORS["body"]] * n,
+        )
+        shapes = {side: {t: self._limb_shapes(t, side) for t in "SL"} for side in (1, -1)}
+        col, vis, pos, axis = [], [], [], []
+        hip_y = s.module_width_m / 2
+        for i, t in enumerate(s.pattern):
+            for side in (1, -1):  # left (+y), right (-y)
+                cs, vs = shapes[side][t]
+                col.append(cs)
+                vis.append(vs)
+                pos.append([xs[i], side * hip_y, 0.0])
+                # mirrored axes: the same positive angle means tip down (S) or foot
+                # toward the front (L) on both sides
+                axis.append([-side, 0, 0] if t == "S" else [0, 0, -side])
+        k = 2 * n
+        z0 = s.l_shank_length_m + s.l_foot_radius_m + 0.002 if "L" in s.pattern else None
+        if z0 is None:  # no L feet: rest the S tips at level 0 or the belly on the ground
+            z0 = s.module_height_m / 2 + 0.002
+        body = c.createMultiBody(
+            baseMass=s.module_mass_kg * n,
+            baseCollisionShapeIndex=body_col,
+            baseVisualShapeIndex=body_vis,
+            basePosition=[0, 0, z0],
+            linkMasses=[s.limb_mass_kg] * k,
+            linkCollisionShapeIndices=col,
+            linkVisualShapeIndices=vis,
+            linkPositions=pos,
+            linkOrientations=[[0, 0, 0, 1]] * k,
+            linkInertialFramePositions=[[0, 0, 0]] * k,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * k,
+            linkParentIndices=[0] * k,
+            linkJointTypes=[pb.JOINT_REVOLUTE] * k,
+            linkJointAxis=axis,
+        )
+        c.changeDynamics(body, -1, lateralFriction=s.body_friction)
+        for j in range(k):
+            slip = S_TIP_ROLLER if s.pattern[j // 2] == "S" else L_FOOT_ROLLER
+            c.changeDynamics(body, j, lateralFriction=s.foot_friction, anisotropicFriction=slip)
+        return body
+
+    def _limb_shapes(self, t: str, side: int) -> tuple[int, int]:
+        """Collision and visual shape of one limb in its hip frame (at angle 0)."""
+        pb, c, s = self._p, self._client, self.spec
+        color = _COLORS[t]
+        if t == "S":
+            r, ln = s.s_limb_radius_m, s.s_limb_length_m
+            q = c.getQuaternionFromEuler([math.pi / 2, 0, 0])  # capsule along y
+            kinds = [pb.GEOM_CAPSULE, pb.GEOM_SPHERE]
+            kw = dict(
+                radii=[r, r],
+                lengths=[ln, 0],
+                halfExtents=[[0, 0, 0]] * 2,
+                fileNames=["", ""],
+                meshScales=[[1, 1, 1]] * 2,
+                planeNormals=[[0, 0, 1]] * 2,
+            )
+            frames = [[0, side * ln / 2, 0], [0, side * ln, 0]]
+            orns = [q, [0, 0, 0, 1]]
+        else:
+            a, h, fr = s.l_arm_length_m, s.l_shank_length_m, s.l_foot_radius_m
+            w = 0.006  # half thickness of arm and shank
+            kinds = [pb.GEOM_BOX, pb.GEOM_BOX, pb.GEOM_SPHERE]
+            kw = dict(
+                radii=[0, 0, fr],
+                lengths=[0, 0, 0],
+                halfExtents=[[w, a / 2, w], [w, w, h / 2], [0, 0, 0]],
+                fileNames=["", "", ""],
+                meshScales=[[1, 1, 1]] * 3,
+                planeNormals=[[0, 0, 1]] * 3,
+            )
+            frames = [[0, side * a / 2, 0], [0, side * a, -h / 2], [0, side * a, -h]]
+            orns = [[0, 0, 0, 1]] * 3
+        col = c.createCollisionShapeArray(
+            kinds, collisionFramePositions=frames, collisionFrameOrientations=orns, **kw
+        )
+        vis = c.createVisualShapeArray(
+            kinds,
+            visualFramePositions=frames,
+            visualFrameOrientations=orns,
+            rgbaColors=[color] * len(kinds),
+            **kw,
+        )
+        return col, vis
+
+    def _drive(self, targets: np.ndarray) -> None:
+        c, s = self._client, self.spec
+        for j in self._joint_ids:
+            c.setJointMotorControl2(
+                self._robot,
+                j,
+                self._p.POSITION_CONTROL,
+                targetPosition=float(targets[j // 2]),
+                force=s.motor_torque_nm,
+                maxVelocity=s.motor_speed_rad_s,
+            )
+
+    # --- protocol ------------------------------------------------------------------
+    def step(self, levels: np.ndarray) -> None:
+        self._targets = self.spec.target_angles(levels)
+        self._drive(self._targets)
+        for _ in range(self._substeps):
+            self._client.stepSimulation()
+
+    def limb_angles(self) -> np.ndarray:
+        states = self._client.getJointStates(self._robot, self._joint_ids[0::2])
+        return np.array([st[0] for st in states])
+
+    def body_pose(self) -> BodyPose:
+        (x, y, z), q = self._client.getBasePositionAndOrientation(self._robot)
+        yaw = self._client.getEulerFromQuaternion(q)[2]
+        return BodyPose(float(x), float(y), float(z), float(yaw))
+
+    def render(self, width: int = 320, height: int = 240) -> np.ndarray:
+        c, s = self._client, self.spec
+        pose = self.body_pose()
+        view = c.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=[pose.x, pose.y, 0.03],
+            distance=max(0.5, 1.3 * s.body_length_m),
+            yaw=40.0,
+            pitch=-25.0,
+            roll=0.0,
+            upAxisIndex=2,
+        )
+        proj = c.computeProjectionMatrixFOV(fov=50, aspect=width / height, nearVal=0.01, farVal=20)
+        _, _, rgba, _, _ = c.getCameraImage(
+            width, height, view, proj, renderer=self._p.ER_TINY_RENDERER, shadow=0
+        )
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+    def close(self) -> None:
+        if self._client is not None:
+            try:
+                self._client.disconnect()
+            except Exception:  # already gone
+                pass
+            self._client = None
