@@ -165,9 +165,7 @@ class MultipedEnv(gym.Env):
     def _check_action(self, action: Any) -> np.ndarray:
         n, k = self.robot.n_modules, self.robot.n_levels
         a = np.asarray(action)
-        if a.dtype == object or not (
-            np.issubdtype(a.dtype, np.integer) and a.dtype != np.bool_
-        ):
+        if a.dtype == object or not (np.issubdtype(a.dtype, np.integer) and a.dtype != np.bool_):
             raise ValueError(
                 f"action must be integers (one level index per module), got dtype {a.dtype}: "
                 f"{action!r}"

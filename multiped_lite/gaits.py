@@ -54,7 +54,7 @@ GAITS: dict[str, Gait] = {
             "sweep-no-lift",
             s=(0, 0, 0, 0),
             l=(1, 1, 0, 0),
-            description="the walk's L sweep with the S limbs kept up: the feet never leave the ground",
+            description="the walk's L sweep with the S limbs kept up: feet never leave the ground",
         ),
         Gait(
             "reversed",

@@ -53,5 +53,5 @@ class Simulator(abc.ABC):
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
         """An RGB image (height, width, 3) of the robot, uint8."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook, most backends hold nothing
         """Release native resources."""

@@ -1,7 +1,7 @@
 """The 3D reference model: PyBullet, real contacts, gravity and position-controlled motors.
 
-The body is one rigid multibody base (a compound of the module boxes, origin at the centre
-of the row) with two revolute limbs per module. S limbs turn about the forward axis (tip
+The body is one multibody: module 1's box is the base, the other boxes are rigidly fixed
+to it, and each module has two revolute limbs. S limbs turn about the forward axis (tip
 down lifts the body); L limbs turn about the vertical axis (the foot sweeps). Left and right
 limbs of a module get the same target in the spec's convention; their joint axes are
 mirrored so the motions mirror each other.
@@ -39,29 +39,32 @@ _COLORS = {"body": (0.75, 0.75, 0.78, 1), "S": (0.20, 0.45, 0.85, 1), "L": (0.90
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
-    """Silence what PyBullet's C code prints on stdout (it would corrupt `--json` output)."""
+def _quiet(streams=("stdout",)):
+    """Silence what PyBullet's C code prints (on stdout it would corrupt `--json` output)."""
     try:
-        fd = sys.__stdout__.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (embedded)
+        fds = [getattr(sys, f"__{name}__").fileno() for name in streams]
+    except (AttributeError, OSError, ValueError):  # no real file descriptors (embedded)
         yield
         return
     libc = ctypes.CDLL(None)
-    sys.__stdout__.flush()
-    saved = os.dup(fd)
+    for name in streams:
+        getattr(sys, f"__{name}__").flush()
+    saved = [os.dup(fd) for fd in fds]
     with open(os.devnull, "w") as devnull:
-        os.dup2(devnull.fileno(), fd)
+        for fd in fds:
+            os.dup2(devnull.fileno(), fd)
         try:
             yield
         finally:
             libc.fflush(None)
-            os.dup2(saved, fd)
-            os.close(saved)
+            for fd, keep in zip(fds, saved, strict=True):
+                os.dup2(keep, fd)
+                os.close(keep)
 
 
 def _import_pybullet():
     try:
-        with _quiet_stdout():
+        with _quiet(("stdout", "stderr")):
             import pybullet
             from pybullet_utils import bullet_client
     except ImportError as e:  # pragma: no cover - depends on the install
@@ -81,11 +84,11 @@ class BulletSimulator(Simulator):
         super().__init__(spec)
         self._p, bc = _import_pybullet()
         mode = self._p.GUI if gui else self._p.DIRECT
-        with _quiet_stdout():
+        with _quiet():
             self._client = bc.BulletClient(connection_mode=mode)
         self._robot = -1
         self._substeps = max(1, round(spec.tick_s * PHYSICS_HZ))
-        self._signs = np.ones(2 * spec.n_modules)
+        self._centre = float(spec.module_offsets_m().mean())  # row centre from module 1
         self.reset()
 
     # --- world ---------------------------------------------------------------------
@@ -93,7 +96,7 @@ class BulletSimulator(Simulator):
         pb, c, s = self._p, self._client, self.spec
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
-        with _quiet_stdout():
+        with _quiet():
             c.setPhysicsEngineParameter(
                 fixedTimeStep=1.0 / PHYSICS_HZ,
                 numSolverIterations=50,
@@ -105,66 +108,78 @@ class BulletSimulator(Simulator):
         ground = c.createMultiBody(0, plane)
         c.changeDynamics(ground, -1, lateralFriction=1.0)
         self._robot = self._build()
-        self._joint_ids = list(range(2 * s.n_modules))
         self._targets = s.target_angles(np.zeros(s.n_modules, dtype=int))
-        for j in self._joint_ids:
-            c.resetJointState(self._robot, j, float(self._targets[j // 2]))
+        for m, j in enumerate(self._joint_ids):
+            c.resetJointState(self._robot, j, float(self._targets[m // 2]))
         self._drive(self._targets)
         for _ in range(round(SETTLE_S * PHYSICS_HZ)):
             c.stepSimulation()
 
     def _build(self) -> int:
+        """The robot: module 1's box is the base, modules 2..n are fixed links, then limbs."""
         pb, c, s = self._p, self._client, self.spec
-        n = s.n_modules
         xs = s.module_offsets_m()
-        xs = xs - xs.mean()  # base origin at the centre of the row
         half = [s.module_length_m / 2, s.module_width_m / 2, s.module_height_m / 2]
-        body_col = c.createCollisionShapeArray(
-            [pb.GEOM_BOX] * n,
-            halfExtents=[half] * n,
-            collisionFramePositions=[[x, 0, 0] for x in xs],
-        )
-        body_vis = c.createVisualShapeArray(
-            [pb.GEOM_BOX] * n,
-            halfExtents=[half] * n,
-            visualFramePositions=[[x, 0, 0] for x in xs],
-            rgbaColors=[_COLORS["body"]] * n,
-        )
+        box_col = c.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
+        box_vis = c.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=_COLORS["body"])
         shapes = {side: {t: self._limb_shapes(t, side) for t in "SL"} for side in (1, -1)}
-        col, vis, pos, axis = [], [], [], []
-        hip_y = s.module_width_m / 2
+        # Links in depth-first order (PyBullet reorders them so otherwise): module 1's
+        # limbs, then for each further module its box (fixed to module 1) and its limbs.
+        # A parent index p means the base for 0 and link p-1 otherwise.
+        mass, col, vis, pos, parent, kind, axis = [], [], [], [], [], [], []
+        joints, hip_y = [], s.module_width_m / 2
         for i, t in enumerate(s.pattern):
+            box = 0
+            if i > 0:
+                mass.append(s.module_mass_kg)
+                col.append(box_col)
+                vis.append(box_vis)
+                pos.append([xs[i], 0.0, 0.0])
+                parent.append(0)
+                kind.append(pb.JOINT_FIXED)
+                axis.append([0, 0, 1])
+                box = len(mass)  # parent index of this box's children
             for side in (1, -1):  # left (+y), right (-y)
                 cs, vs = shapes[side][t]
+                joints.append(len(mass))
+                mass.append(s.limb_mass_kg)
                 col.append(cs)
                 vis.append(vs)
-                pos.append([xs[i], side * hip_y, 0.0])
+                pos.append([0.0, side * hip_y, 0.0])
+                parent.append(box)
+                kind.append(pb.JOINT_REVOLUTE)
                 # mirrored axes: the same positive angle means tip down (S) or foot
                 # toward the front (L) on both sides
                 axis.append([-side, 0, 0] if t == "S" else [0, 0, -side])
-        k = 2 * n
-        z0 = s.l_shank_length_m + s.l_foot_radius_m + 0.002 if "L" in s.pattern else None
-        if z0 is None:  # no L feet: rest the S tips at level 0 or the belly on the ground
+        k = len(mass)
+        if "L" in s.pattern:  # resting on the L feet
+            z0 = s.l_shank_length_m + s.l_foot_radius_m + 0.002
+        else:  # no L feet: the belly rests on the ground
             z0 = s.module_height_m / 2 + 0.002
         body = c.createMultiBody(
-            baseMass=s.module_mass_kg * n,
-            baseCollisionShapeIndex=body_col,
-            baseVisualShapeIndex=body_vis,
-            basePosition=[0, 0, z0],
-            linkMasses=[s.limb_mass_kg] * k,
+            baseMass=s.module_mass_kg,
+            baseCollisionShapeIndex=box_col,
+            baseVisualShapeIndex=box_vis,
+            basePosition=[-self._centre, 0, z0],
+            linkMasses=mass,
             linkCollisionShapeIndices=col,
             linkVisualShapeIndices=vis,
             linkPositions=pos,
             linkOrientations=[[0, 0, 0, 1]] * k,
             linkInertialFramePositions=[[0, 0, 0]] * k,
             linkInertialFrameOrientations=[[0, 0, 0, 1]] * k,
-            linkParentIndices=[0] * k,
-            linkJointTypes=[pb.JOINT_REVOLUTE] * k,
+            linkParentIndices=parent,
+            linkJointTypes=kind,
             linkJointAxis=axis,
         )
-        c.changeDynamics(body, -1, lateralFriction=s.body_friction)
-        for j in range(k):
-            slip = S_TIP_ROLLER if s.pattern[j // 2] == "S" else L_FOOT_ROLLER
+        for j, p in enumerate(parent):  # the order must be the one built
+            if c.getJointInfo(body, j)[16] != p - 1:
+                raise RuntimeError("PyBullet reordered the robot's links")
+        self._joint_ids = joints
+        for j in [-1] + [j for j in range(k) if kind[j] == pb.JOINT_FIXED]:
+            c.changeDynamics(body, j, lateralFriction=s.body_friction)
+        for m, j in enumerate(self._joint_ids):
+            slip = S_TIP_ROLLER if s.pattern[m // 2] == "S" else L_FOOT_ROLLER
             c.changeDynamics(body, j, lateralFriction=s.foot_friction, anisotropicFriction=slip)
         return body
 
@@ -214,12 +229,12 @@ class BulletSimulator(Simulator):
 
     def _drive(self, targets: np.ndarray) -> None:
         c, s = self._client, self.spec
-        for j in self._joint_ids:
+        for m, j in enumerate(self._joint_ids):
             c.setJointMotorControl2(
                 self._robot,
                 j,
                 self._p.POSITION_CONTROL,
-                targetPosition=float(targets[j // 2]),
+                targetPosition=float(targets[m // 2]),
                 force=s.motor_torque_nm,
                 maxVelocity=s.motor_speed_rad_s,
             )
@@ -237,8 +252,10 @@ class BulletSimulator(Simulator):
 
     def body_pose(self) -> BodyPose:
         (x, y, z), q = self._client.getBasePositionAndOrientation(self._robot)
+        rot = self._client.getMatrixFromQuaternion(q)  # row-major 3x3
+        d = self._centre  # the row centre lies at (d, 0, 0) in module 1's frame
         yaw = self._client.getEulerFromQuaternion(q)[2]
-        return BodyPose(float(x), float(y), float(z), float(yaw))
+        return BodyPose(float(x + rot[0] * d), float(y + rot[3] * d), float(z + rot[6] * d), yaw)
 
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
         c, s = self._client, self.spec

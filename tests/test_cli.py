@@ -1,0 +1,76 @@
+"""The `multiped-lite` command."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from multiped_lite.cli import main
+
+
+def test_walk_json_in_a_fresh_process_is_clean_json():
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "multiped_lite.cli",
+            "walk",
+            "--sim",
+            "bullet",
+            "--gait",
+            "walk",
+            "--cycles",
+            "3",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    out = json.loads(res.stdout)  # nothing else on stdout (PyBullet's banners are silenced)
+    for key in [
+        "sim",
+        "gait",
+        "cycles",
+        "ticks",
+        "forward_m",
+        "body_length_m",
+        "bl_per_cycle",
+        "bl_per_s",
+        "yaw_deg",
+    ]:
+        assert key in out
+    assert out["sim"] == "bullet" and out["cycles"] == 3 and out["ticks"] == 12
+    assert out["bl_per_cycle"] > 0.05
+
+
+def test_walk_writes_a_gif(tmp_path, capsys):
+    from PIL import Image
+
+    gif = tmp_path / "walk.gif"
+    assert main(["walk", "--sim", "bullet", "--cycles", "2", "--gif", str(gif)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    with Image.open(gif) as im:
+        assert im.n_frames == 9 and im.size == (320, 240)
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["walk", "--sim", "mujoco"], "unknown simulator 'mujoco'"),
+        (["walk", "--sim", "bullet", "--gait", "hop"], "unknown gait 'hop'"),
+        (["walk", "--cycles", "-2"], "--cycles"),
+        (["walk", "--cycles", "ten"], "--cycles"),
+        (["walk", "--seed", "x"], "--seed"),
+        (["walk", "--sim", "bullet", "--pattern", "SXL"], "pattern"),
+        (["walk", "--gif", "/no/such/folder/a.gif"], "does not exist"),
+        (["fly"], "invalid choice"),
+        ([], "required"),
+    ],
+)
+def test_errors_are_one_line_with_status_2(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err
+    assert err.count("\n") == 1 and "Traceback" not in err
