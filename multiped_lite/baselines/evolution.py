@@ -1,0 +1,96 @@
+"""A (μ, λ) evolution strategy over periodic gait tables — the population method the paper
+contrasts with: every evaluation of every population member costs simulated ticks.
+
+A genome is a table of levels (period, modules), played open loop. Fitness is its speed in
+body lengths per second over `eval_cycles` cycles after one warm-up cycle; every tick of
+every evaluation counts against the budget.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class EvolutionResult:
+    """Best table found and the budget spent: `curve` is (ticks used, best speed so far)."""
+
+    best_table: np.ndarray
+    best_bl_per_s: float
+    ticks_used: int
+    evaluations: int
+    curve: list[tuple[int, float]] = field(default_factory=list)
+
+
+def play_speed(env, table: np.ndarray, eval_cycles: int, seed: int = 0) -> tuple[float, int]:
+    """Open-loop speed (BL/s) of a gait table after one warm-up cycle, and the ticks used."""
+    spec = env.unwrapped.robot
+    env.reset(seed=seed)
+    info = None
+    for row in table:
+        _, _, _, _, info = env.step(row)
+    start = info["forward_m"]
+    for _ in range(eval_cycles):
+        for row in table:
+            _, _, _, _, info = env.step(row)
+    ticks = eval_cycles * len(table)
+    speed = (info["forward_m"] - start) / spec.body_length_m / (ticks * spec.tick_s)
+    return float(speed), (eval_cycles + 1) * len(table)
+
+
+def evolve(
+    env,
+    budget_ticks: int,
+    *,
+    period: int = 4,
+    mu: int = 4,
+    lam: int = 16,
+    eval_cycles: int = 2,
+    mutation_rate: float | None = None,
+    seed: int = 0,
+) -> EvolutionResult:
+    """Run a (μ, λ)-ES until `budget_ticks` simulated ticks are used."""
+    spec = env.unwrapped.robot
+    k, n = spec.n_levels, spec.n_modules
+    if mu < 1 or lam < mu:
+        raise ValueError(f"need 1 <= mu <= lam, got mu={mu}, lam={lam}")
+    rng = np.random.default_rng(seed)
+    rate = mutation_rate if mutation_rate is not None else 1.5 / (period * n)
+    used, evals = 0, 0
+    best_t, best_v = None, -np.inf
+    curve: list[tuple[int, float]] = []
+
+    def fitness(table: np.ndarray) -> float:
+        nonlocal used, evals, best_t, best_v
+        v, t = play_speed(env, table, eval_cycles)
+        used += t
+        evals += 1
+        if v > best_v:
+            best_v, best_t = v, table.copy()
+        curve.append((used, float(best_v)))
+        return v
+
+    parents = [rng.integers(0, k, (period, n)) for _ in range(mu)]
+    scores = []
+    for p in parents:
+        if used >= budget_ticks:
+            break
+        scores.append(fitness(p))
+    while used < budget_ticks:
+        children, child_scores = [], []
+        for _ in range(lam):
+            if used >= budget_ticks:
+                break
+            c = parents[int(rng.integers(len(parents)))].copy()
+            mask = rng.random(c.shape) < rate
+            if not mask.any():
+                mask.flat[int(rng.integers(mask.size))] = True
+            c[mask] = (c[mask] + rng.integers(1, k, int(mask.sum()))) % k
+            children.append(c)
+            child_scores.append(fitness(c))
+        if len(children) >= mu:
+            order = np.argsort(-np.array(child_scores), kind="stable")[:mu]
+            parents = [children[i] for i in order]
+    return EvolutionResult(best_t, float(best_v), used, evals, curve)

@@ -1,0 +1,251 @@
+"""The oracle: the best speed reachable in the controller's own policy class.
+
+The class (see `multiped_lite.policy`) is every deterministic map from the shared input to
+each module's output. Module 1's column fixes the cycle of phases — a cycle that never
+repeats a (level, previous level) pair — and the other modules choose one level per phase.
+The search:
+
+1. every module-1 cycle up to `max_period` ticks;
+2. for each, the other modules by type (all further S modules share a column, all L
+   modules share one): exhaustively where that is at most `exhaustive_limit` gaits,
+   else by coordinate ascent (one phase of one type changed at a time) from a few starts;
+3. the best `refine_top` gaits then refined per module by coordinate ascent.
+
+On a tiny robot the result is checked against brute force over the whole class
+(`brute_force`). Results are cached per (simulator, spec, search settings) as JSON under
+``$XDG_CACHE_HOME/multiped-lite`` (or ``~/.cache/multiped-lite``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import warnings
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from multiped_lite.policy import TablePolicy, evaluate
+from multiped_lite.robot import RobotSpec
+
+CACHE_VERSION = 1
+
+
+def module1_cycles(n_levels: int, max_period: int) -> list[tuple[int, ...]]:
+    """Module 1's possible cycles of levels: no (level, previous level) pair repeats.
+
+    One representative per rotation, shortest first.
+
+    >>> module1_cycles(2, 3)
+    [(0,), (1,), (0, 1), (0, 0, 1), (0, 1, 1)]
+    """
+    out: set[tuple[int, ...]] = set()
+    for p in range(1, max_period + 1):
+        for seq in itertools.product(range(n_levels), repeat=p):
+            pairs = {(seq[(t - 1) % p], seq[(t - 2) % p]) for t in range(p)}
+            if len(pairs) == p:
+                out.add(min(seq[i:] + seq[:i] for i in range(p)))
+    return sorted(out, key=lambda s: (len(s), s))
+
+
+@dataclass
+class OracleResult:
+    """The fastest gait found in the policy class, and how it was found."""
+
+    sim: str
+    pattern: str
+    bl_per_s: float
+    gait: list[list[int]]  # (period, modules) levels, row t played at phase t
+    period: int
+    evaluations: int
+    settings: dict = field(default_factory=dict)
+
+    def policy(self, n_levels: int) -> TablePolicy:
+        return TablePolicy.from_gait(np.array(self.gait), n_levels)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class _Evaluator:
+    """Speed of gaits on one env, memoized, counting evaluations."""
+
+    def __init__(self, env, warmup: int, min_ticks: int) -> None:
+        self.env, self.warmup, self.min_ticks = env, warmup, min_ticks
+        self.spec: RobotSpec = env.unwrapped.robot
+        self.cache: dict[bytes, float] = {}
+
+    def __call__(self, gait: np.ndarray) -> float:
+        key = gait.astype(np.int8).tobytes() + bytes([gait.shape[0]])
+        if key not in self.cache:
+            pi = TablePolicy.from_gait(gait, self.spec.n_levels)
+            speed = evaluate(self.env, pi, warmup=self.warmup, min_ticks=self.min_ticks)
+            self.cache[key] = speed.bl_per_s
+        return self.cache[key]
+
+
+def _typed_gait(spec: RobotSpec, m1: np.ndarray, s_col: np.ndarray, l_col: np.ndarray):
+    types = np.array(spec.module_types)
+    g = np.where(types[None, :] == "S", s_col[:, None], l_col[:, None])
+    g[:, 0] = m1
+    return g
+
+
+def _ascent(f, gait: np.ndarray, cells: list[list[tuple[int, int]]], k: int):
+    """Coordinate ascent: change one group of cells (same phase) to another level at a time."""
+    best = f(gait)
+    improved = True
+    while improved:
+        improved = False
+        for group in cells:
+            for level in range(k):
+                trial = gait.copy()
+                for t, j in group:
+                    trial[t, j] = level
+                if np.array_equal(trial, gait):
+                    continue
+                v = f(trial)
+                if v > best + 1e-12:
+                    best, gait, improved = v, trial, True
+    return best, gait
+
+
+def search(
+    env,
+    *,
+    max_period: int = 4,
+    exhaustive_limit: int = 6561,
+    starts: int = 2,
+    refine_top: int = 3,
+    warmup: int = 12,
+    min_ticks: int = 24,
+    seed: int = 0,
+) -> OracleResult:
+    """Search the policy class on `env` (see the module docstring)."""
+    spec: RobotSpec = env.unwrapped.robot
+    k, n = spec.n_levels, spec.n_modules
+    f = _Evaluator(env, warmup, min_ticks)
+    rng = np.random.default_rng(seed)
+    types = np.array(spec.module_types)
+    has_s = bool((types[1:] == "S").any())
+    has_l = bool((types == "L").any())
+    found: list[tuple[float, np.ndarray]] = []
+    for cyc in module1_cycles(k, max_period):
+        p = len(cyc)
+        # module 1 plays its next level: at phase t it is at cyc[t-1] and goes to cyc[t]
+        m1 = np.array(cyc, dtype=np.int64)
+        s_cols = list(itertools.product(range(k), repeat=p)) if has_s else [(0,) * p]
+        l_cols = list(itertools.product(range(k), repeat=p)) if has_l else [(0,) * p]
+        if len(s_cols) * len(l_cols) <= exhaustive_limit:
+            for sc, lc in itertools.product(s_cols, l_cols):
+                g = _typed_gait(spec, m1, np.array(sc), np.array(lc))
+                found.append((f(g), g))
+        else:
+            groups = []
+            for t in range(p):
+                for typ in ("S", "L"):
+                    js = [j for j in range(1, n) if types[j] == typ]
+                    if js:
+                        groups.append([(t, j) for j in js])
+            for _ in range(starts):
+                g = _typed_gait(spec, m1, rng.integers(0, k, p), rng.integers(0, k, p))
+                found.append(_ascent(f, g, groups, k))
+    found.sort(key=lambda vg: -vg[0])
+    best_v, best_g = found[0]
+    for _, g in found[:refine_top]:
+        cells = [[(t, j)] for j in range(1, n) for t in range(g.shape[0])]
+        v2, g2 = _ascent(f, g, cells, k)
+        if v2 > best_v:
+            best_v, best_g = v2, g2
+    settings = dict(
+        max_period=max_period,
+        exhaustive_limit=exhaustive_limit,
+        starts=starts,
+        refine_top=refine_top,
+        warmup=warmup,
+        min_ticks=min_ticks,
+        seed=seed,
+    )
+    return OracleResult(
+        sim=env.unwrapped.sim_name,
+        pattern=spec.pattern,
+        bl_per_s=float(best_v),
+        gait=best_g.tolist(),
+        period=int(best_g.shape[0]),
+        evaluations=len(f.cache),
+        settings=settings,
+    )
+
+
+def brute_force(env, *, warmup: int = 12, min_ticks: int = 24) -> tuple[float, np.ndarray]:
+    """Best speed over EVERY policy table (feasible only on tiny robots): (bl_per_s, table)."""
+    spec: RobotSpec = env.unwrapped.robot
+    k, n = spec.n_levels, spec.n_modules
+    actions = list(itertools.product(range(k), repeat=n))
+    n_states = k * k
+    if len(actions) ** n_states > 100_000:
+        raise ValueError(f"brute force over {len(actions)}^{n_states} policies is not feasible")
+    best, best_t = -np.inf, None
+    for choice in itertools.product(actions, repeat=n_states):
+        table = np.array(choice, dtype=np.int64).reshape(k, k, n)
+        v = evaluate(env, TablePolicy(table), warmup=warmup, min_ticks=min_ticks).bl_per_s
+        if v > best:
+            best, best_t = v, table
+    return float(best), best_t
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(root) / "multiped-lite"
+
+
+def _cache_path(sim: str, spec: RobotSpec, settings: dict) -> Path:
+    key = json.dumps(
+        {"v": CACHE_VERSION, "sim": sim, "spec": spec.to_dict(), "settings": settings},
+        sort_keys=True,
+    )
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+    return cache_dir() / f"oracle-{sim}-{spec.pattern[:24]}-{digest}.json"
+
+
+def oracle(
+    sim: str, spec: RobotSpec | None = None, *, cache: bool = True, **settings
+) -> OracleResult:
+    """The oracle for (simulator, spec), from the cache when it has been found before."""
+    from multiped_lite.env import make_env
+
+    spec = spec or RobotSpec()
+    defaults = dict(
+        max_period=4,
+        exhaustive_limit=6561,
+        starts=2,
+        refine_top=3,
+        warmup=12,
+        min_ticks=24,
+        seed=0,
+    )
+    unknown = sorted(set(settings) - set(defaults))
+    if unknown:
+        raise ValueError(f"unknown oracle setting(s) {unknown}")
+    defaults.update(settings)
+    path = _cache_path(sim, spec, defaults)
+    if cache and path.exists():
+        try:
+            d = json.loads(path.read_text())
+            return OracleResult(**d)
+        except (ValueError, TypeError) as e:
+            warnings.warn(f"ignoring a broken oracle cache file {path}: {e}", stacklevel=2)
+    env = make_env(sim, spec=spec)
+    try:
+        result = search(env, **defaults)
+    finally:
+        env.close()
+    if cache:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(result.to_dict(), indent=1))
+        tmp.replace(path)
+    return result

@@ -1,0 +1,30 @@
+"""The simplest comparisons: a random policy and the hand-written gaits."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from multiped_lite.gaits import gait_table
+from multiped_lite.policy import TablePolicy
+from multiped_lite.robot import RobotSpec
+
+
+class RandomPolicy:
+    """Uniformly random levels every tick; it learns nothing."""
+
+    def __init__(self, pattern: str = "SLSLSL", n_levels: int = 3, *, random_state=None):
+        self.pattern, self.n_levels, self.random_state = pattern, n_levels, random_state
+        self.rng_ = np.random.default_rng(random_state)
+
+    def act(self, obs, tick: int) -> np.ndarray:
+        return self.rng_.integers(0, self.n_levels, len(self.pattern)).astype(np.int64)
+
+    greedy_action = None  # no greedy policy: it is measured by its own play
+
+    def observe_cycle(self, first_tick: int, last_tick: int, r: float, **info) -> None:
+        pass
+
+
+def hand_policy(gait: str, spec: RobotSpec) -> TablePolicy:
+    """A hand-written gait (e.g. ``"walk"``) as a policy of the controller's class."""
+    return TablePolicy.from_gait(gait_table(gait, spec), spec.n_levels)

@@ -1,0 +1,157 @@
+"""Online training: the robot learns while it walks (no episodes, no population).
+
+`train(env, controller, ticks)` is the paper's loop::
+
+    obs = env.reset(seed)
+    for t in 1..ticks:
+        a = controller.act(obs, t)              # decide (and record experience)
+        obs, progress, _, _, info = env.step(a)
+        controller.observe_step(...)            # dense reward, for RL baselines (optional)
+        if info["cycle"]: controller.observe_cycle(**info["cycle"])   # rules update
+
+Every `eval_every` ticks the controller's greedy policy (``controller.greedy_action``) is
+run on a separate copy of the environment and its steady speed recorded; that measuring
+costs the learner nothing. The result keeps the per-tick history, the closed cycles, the
+greedy-speed curve, when each rule was first accepted (for controllers that have rules)
+and the time spent in the controller and the simulator.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from multiped_lite.policy import evaluate
+
+
+@dataclass
+class TrainResult:
+    """What happened during `train`: history per tick, cycles, greedy curve, timing."""
+
+    sim: str
+    pattern: str
+    seed: int
+    ticks: int
+    obs: np.ndarray  # (ticks, 2) input before each tick's decision
+    actions: np.ndarray  # (ticks, n_modules)
+    progress_m: np.ndarray  # (ticks,) forward progress of each tick
+    forward_m: np.ndarray  # (ticks,) position along the initial heading after each tick
+    cycles: list[dict] = field(default_factory=list)
+    greedy: list[tuple[int, float]] = field(default_factory=list)  # (tick, BL/s)
+    rules_first_seen: dict[str, int] = field(default_factory=dict)
+    controller_s: float = 0.0
+    sim_s: float = 0.0
+    tick_s: float = 0.25
+    body_length_m: float = 0.6
+
+    @property
+    def controller_ms_per_tick(self) -> float:
+        return 1000.0 * self.controller_s / max(self.ticks, 1)
+
+    @property
+    def sim_ms_per_tick(self) -> float:
+        return 1000.0 * self.sim_s / max(self.ticks, 1)
+
+    def ticks_to(self, target_bl_per_s: float) -> int | None:
+        """First checked tick from which the greedy speed stays at or above the target."""
+        hit = None
+        for tick, v in self.greedy:
+            if v >= target_bl_per_s:
+                hit = tick if hit is None else hit
+            else:
+                hit = None
+        return hit
+
+    def final_greedy(self) -> float | None:
+        return self.greedy[-1][1] if self.greedy else None
+
+    def cycle_rewards(self) -> np.ndarray:
+        """(first_tick, last_tick, r) of every closed cycle."""
+        return np.array([(c["first_tick"], c["last_tick"], c["r"]) for c in self.cycles])
+
+    def walked_bl_per_s(self, last: int | None = None) -> float:
+        """Mean speed while training over the last `last` ticks (all by default)."""
+        f = np.concatenate([[0.0], self.forward_m])
+        k = len(self.forward_m) if last is None else min(last, len(self.forward_m))
+        if k == 0:
+            return 0.0
+        return float((f[-1] - f[-1 - k]) / self.body_length_m / (k * self.tick_s))
+
+
+def train(
+    env,
+    controller,
+    ticks: int,
+    *,
+    seed: int = 0,
+    eval_every: int = 50,
+    eval_env=None,
+    progress: bool | None = None,
+) -> TrainResult:
+    """Run `controller` on `env` for `ticks` ticks, learning online (see the module doc)."""
+    if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
+        raise ValueError(f"ticks={ticks!r} must be a positive integer")
+    base = env.unwrapped
+    spec = base.robot
+    n = spec.n_modules
+    greedy_fn = getattr(controller, "greedy_action", None)
+    if eval_every and greedy_fn is not None and eval_env is None:
+        from multiped_lite.env import make_env
+
+        eval_env = make_env(base.sim_name, spec=spec)
+    observe_step = getattr(controller, "observe_step", None)
+    res = TrainResult(
+        sim=base.sim_name,
+        pattern=spec.pattern,
+        seed=int(seed),
+        ticks=int(ticks),
+        obs=np.zeros((ticks, 2), dtype=np.int64),
+        actions=np.zeros((ticks, n), dtype=np.int64),
+        progress_m=np.zeros(ticks),
+        forward_m=np.zeros(ticks),
+        tick_s=spec.tick_s,
+        body_length_m=spec.body_length_m,
+    )
+    bar = _progress_bar(ticks, progress)
+    obs, info = env.reset(seed=seed)
+    for t in range(1, ticks + 1):
+        c0 = time.perf_counter()
+        a = controller.act(obs, t)
+        c1 = time.perf_counter()
+        res.obs[t - 1] = obs
+        res.actions[t - 1] = a
+        obs, r, _, _, info = env.step(a)
+        c2 = time.perf_counter()
+        if observe_step is not None:
+            observe_step(obs, r, info)
+        if info["cycle"] is not None:
+            res.cycles.append(info["cycle"])
+            controller.observe_cycle(**info["cycle"])
+        c3 = time.perf_counter()
+        res.controller_s += (c1 - c0) + (c3 - c2)
+        res.sim_s += c2 - c1
+        res.progress_m[t - 1] = r
+        res.forward_m[t - 1] = info["forward_m"]
+        if greedy_fn is not None and eval_every and (t % eval_every == 0 or t == ticks):
+            res.greedy.append((t, evaluate(eval_env, greedy_fn).bl_per_s))
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    res.rules_first_seen = dict(getattr(controller, "first_seen_", {}))
+    return res
+
+
+def _progress_bar(total: int, progress: bool | None):
+    """A tqdm bar (notebook-aware) when asked, or by default on long runs in a terminal."""
+    import sys
+
+    if progress is None:
+        progress = total >= 2000 and sys.stderr.isatty()
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, unit="tick", leave=False)

@@ -1,0 +1,33 @@
+"""The online training loop."""
+
+import numpy as np
+import pytest
+
+from multiped_lite import make_env
+from multiped_lite.baselines.qlearning import QLearning
+from multiped_lite.train import TrainResult, train
+
+
+def test_history_is_consistent():
+    env = make_env("bullet")
+    res = train(env, QLearning(random_state=1), 100, eval_every=50)
+    assert res.obs.shape == (100, 2) and res.actions.shape == (100, 6)
+    assert np.cumsum(res.progress_m)[-1] == pytest.approx(res.forward_m[-1])
+    assert [t for t, _ in res.greedy] == [50, 100]
+    ticks = [(c["first_tick"], c["last_tick"]) for c in res.cycles]
+    assert all(b[0] == a[1] + 1 for a, b in zip(ticks[:-1], ticks[1:], strict=True)), (
+        "cycles tile the ticks"
+    )
+    assert res.controller_ms_per_tick > 0 and res.sim_ms_per_tick > 0
+    with pytest.raises(ValueError, match="ticks"):
+        train(env, QLearning(), 0)
+
+
+def test_ticks_to_target_needs_the_speed_to_stay():
+    r = TrainResult(
+        "lite", "SL", 0, 4, np.zeros((4, 2)), np.zeros((4, 2)), np.zeros(4), np.zeros(4)
+    )
+    r.greedy = [(50, 0.1), (100, 0.9), (150, 0.5), (200, 0.95), (250, 1.0)]
+    assert r.ticks_to(0.85) == 200
+    assert r.ticks_to(0.05) == 50
+    assert r.ticks_to(2.0) is None
