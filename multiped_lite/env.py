@@ -81,6 +81,14 @@ class MultipedEnv(gym.Env):
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
         self.max_ticks = max_ticks
+        # the options that change the dynamics or the reward (a checkpoint rebuilds from them)
+        self.options = {
+            "max_ticks": max_ticks,
+            "max_cycle_ticks": max_cycle_ticks,
+            "cycle_rule": cycle_rule,
+            "reward_divisor": reward_divisor,
+            "capped_reward": capped_reward,
+        }
         self.cycles = StepCycleReward(
             start_level=0,
             max_cycle_ticks=max_cycle_ticks,

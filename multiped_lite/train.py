@@ -89,59 +89,87 @@ def train(
     eval_every: int = 50,
     eval_env=None,
     progress: bool | None = None,
+    checkpoint_path=None,
+    checkpoint_every: int | None = None,
 ) -> TrainResult:
-    """Run `controller` on `env` for `ticks` ticks, learning online (see the module doc)."""
+    """Run `controller` on `env` for `ticks` ticks, learning online (see the module doc).
+
+    With `checkpoint_path` and `checkpoint_every`, a checkpoint is written every that many
+    ticks; `multiped_lite.checkpoint.resume` continues it bitwise as if uninterrupted.
+    """
     if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
         raise ValueError(f"ticks={ticks!r} must be a positive integer")
+    if checkpoint_every is not None and (checkpoint_path is None or checkpoint_every < 1):
+        raise ValueError("checkpoint_every needs a checkpoint_path and must be >= 1")
     base = env.unwrapped
     spec = base.robot
-    n = spec.n_modules
-    greedy_fn = getattr(controller, "greedy_action", None)
-    if eval_every and greedy_fn is not None and eval_env is None:
-        from multiped_lite.env import make_env
-
-        eval_env = make_env(base.sim_name, spec=spec)
-    observe_step = getattr(controller, "observe_step", None)
     res = TrainResult(
         sim=base.sim_name,
         pattern=spec.pattern,
         seed=int(seed),
         ticks=int(ticks),
         obs=np.zeros((ticks, 2), dtype=np.int64),
-        actions=np.zeros((ticks, n), dtype=np.int64),
+        actions=np.zeros((ticks, spec.n_modules), dtype=np.int64),
         progress_m=np.zeros(ticks),
         forward_m=np.zeros(ticks),
         tick_s=spec.tick_s,
         body_length_m=spec.body_length_m,
     )
-    bar = _progress_bar(ticks, progress)
-    obs, info = env.reset(seed=seed)
-    for t in range(1, ticks + 1):
-        c0 = time.perf_counter()
-        a = controller.act(obs, t)
-        c1 = time.perf_counter()
-        res.obs[t - 1] = obs
-        res.actions[t - 1] = a
-        obs, r, _, _, info = env.step(a)
-        c2 = time.perf_counter()
-        if observe_step is not None:
-            observe_step(obs, r, info)
-        if info["cycle"] is not None:
-            res.cycles.append(info["cycle"])
-            controller.observe_cycle(**info["cycle"])
-        c3 = time.perf_counter()
-        res.controller_s += (c1 - c0) + (c3 - c2)
-        res.sim_s += c2 - c1
-        res.progress_m[t - 1] = r
-        res.forward_m[t - 1] = info["forward_m"]
-        if greedy_fn is not None and eval_every and (t % eval_every == 0 or t == ticks):
-            res.greedy.append((t, evaluate(eval_env, greedy_fn).bl_per_s))
+    obs, _ = env.reset(seed=seed)
+    loop = _Loop(env, controller, res, eval_every, eval_env, checkpoint_path, checkpoint_every)
+    return loop.run(obs, 1, progress)
+
+
+class _Loop:
+    """The state of a training run between ticks (what a checkpoint saves)."""
+
+    def __init__(self, env, controller, res, eval_every, eval_env, ckpt_path, ckpt_every):
+        self.env, self.controller, self.res = env, controller, res
+        self.eval_every = int(eval_every or 0)
+        self.greedy_fn = getattr(controller, "greedy_action", None)
+        if self.eval_every and self.greedy_fn is not None and eval_env is None:
+            from multiped_lite.env import make_env
+
+            base = env.unwrapped
+            eval_env = make_env(base.sim_name, spec=base.robot, **base.options)
+        self.eval_env = eval_env
+        self.ckpt_path, self.ckpt_every = ckpt_path, ckpt_every
+
+    def run(self, obs, start: int, progress: bool | None) -> TrainResult:
+        env, controller, res = self.env, self.controller, self.res
+        observe_step = getattr(controller, "observe_step", None)
+        bar = _progress_bar(res.ticks - start + 1, progress)
+        for t in range(start, res.ticks + 1):
+            c0 = time.perf_counter()
+            a = controller.act(obs, t)
+            c1 = time.perf_counter()
+            res.obs[t - 1] = obs
+            res.actions[t - 1] = a
+            obs, r, _, _, info = env.step(a)
+            c2 = time.perf_counter()
+            if observe_step is not None:
+                observe_step(obs, r, info)
+            if info["cycle"] is not None:
+                res.cycles.append(info["cycle"])
+                controller.observe_cycle(**info["cycle"])
+            c3 = time.perf_counter()
+            res.controller_s += (c1 - c0) + (c3 - c2)
+            res.sim_s += c2 - c1
+            res.progress_m[t - 1] = r
+            res.forward_m[t - 1] = info["forward_m"]
+            if self.greedy_fn is not None and self.eval_every:
+                if t % self.eval_every == 0 or t == res.ticks:
+                    res.greedy.append((t, evaluate(self.eval_env, self.greedy_fn).bl_per_s))
+            if self.ckpt_every and t % self.ckpt_every == 0 and t < res.ticks:
+                from multiped_lite.checkpoint import save_checkpoint
+
+                save_checkpoint(self.ckpt_path, self, t)
+            if bar is not None:
+                bar.update(1)
         if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    res.rules_first_seen = dict(getattr(controller, "first_seen_", {}))
-    return res
+            bar.close()
+        res.rules_first_seen = dict(getattr(controller, "first_seen_", {}))
+        return res
 
 
 def _progress_bar(total: int, progress: bool | None):

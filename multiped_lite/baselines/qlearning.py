@@ -122,5 +122,26 @@ class QLearning:
             s2 = nxt[1] if nxt is not None else s
             self._update(s, a, r, s2)
 
+    # --- checkpoints (see multiped_lite.checkpoint) ---------------------------------------
+    def get_params(self) -> dict:
+        keys = ["pattern", "n_levels", "mode", "reward", "alpha", "gamma", "epsilon"]
+        keys += ["reward_scale", "random_state"]
+        return {k: getattr(self, k) for k in keys}
+
+    def state_dict(self) -> tuple[dict, dict]:
+        pending = [[t, s, a.tolist()] for t, s, a in self._pending]
+        last = None if self._last is None else [self._last[0], self._last[1].tolist()]
+        state = {"rng": self.rng_.bit_generator.state, "pending": pending, "last": last}
+        return state, {"q": self.q_}
+
+    def load_state_dict(self, state: dict, arrays: dict) -> None:
+        if arrays["q"].shape != self.q_.shape:
+            raise ValueError(f"Q-table shape {arrays['q'].shape} does not fit {self.q_.shape}")
+        self.q_ = np.array(arrays["q"], dtype=float)
+        self.rng_.bit_generator.state = state["rng"]
+        self._pending = [(t, s, np.array(a, dtype=np.int64)) for t, s, a in state["pending"]]
+        last = state["last"]
+        self._last = None if last is None else (last[0], np.array(last[1], dtype=np.int64))
+
     def __repr__(self) -> str:
         return f"QLearning(mode={self.mode!r}, reward={self.reward!r}, epsilon={self.epsilon})"

@@ -24,6 +24,19 @@ class RandomPolicy:
     def observe_cycle(self, first_tick: int, last_tick: int, r: float, **info) -> None:
         pass
 
+    def get_params(self) -> dict:
+        return {
+            "pattern": self.pattern,
+            "n_levels": self.n_levels,
+            "random_state": self.random_state,
+        }
+
+    def state_dict(self) -> tuple[dict, dict]:
+        return {"rng": self.rng_.bit_generator.state}, {}
+
+    def load_state_dict(self, state: dict, arrays: dict) -> None:
+        self.rng_.bit_generator.state = state["rng"]
+
 
 def hand_policy(gait: str, spec: RobotSpec) -> TablePolicy:
     """A hand-written gait (e.g. ``"walk"``) as a policy of the controller's class."""
