@@ -77,6 +77,7 @@ class MultipedEnv(gym.Env):
         if max_ticks is not None and (isinstance(max_ticks, bool) or int(max_ticks) < 1):
             raise ValueError(f"max_ticks={max_ticks!r} must be a positive integer or None")
         self.robot = spec
+        self._level_angles = spec.level_angle_table()  # (modules, levels), for quantizing
         self.sim_name = sim
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
@@ -147,8 +148,8 @@ class MultipedEnv(gym.Env):
         self.cycles.reset(self._level, 0.0)
 
     def _measure_levels(self) -> np.ndarray:
-        angles = self.sim.limb_angles()
-        return np.array([self.robot.quantize(i, a) for i, a in enumerate(angles)], dtype=np.int64)
+        angles = np.asarray(self.sim.limb_angles())
+        return np.abs(self._level_angles - angles[:, None]).argmin(axis=1).astype(np.int64)
 
     def _pose(self) -> tuple[float, float]:
         p = self.sim.body_pose()

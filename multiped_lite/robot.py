@@ -168,6 +168,11 @@ class RobotSpec:
         levels = np.asarray(levels, dtype=int)
         return np.where(np.array(self.module_types) == "S", s[levels], lo[levels])
 
+    def level_angle_table(self) -> np.ndarray:
+        """Angle (rad) of every level of every module, shape (n_modules, n_levels)."""
+        s, lo = self.level_angles("S"), self.level_angles("L")
+        return np.array([s if t == "S" else lo for t in self.pattern])
+
     def quantize(self, module: int, angle: float) -> int:
         """The level whose angle is nearest to a measured limb angle of `module` (0-based)."""
         return int(np.argmin(np.abs(self.level_angles(self.pattern[module]) - angle)))

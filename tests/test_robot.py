@@ -77,3 +77,13 @@ def test_spec_is_frozen():
     spec = RobotSpec()
     with pytest.raises(AttributeError):
         spec.pattern = "SL"  # type: ignore[misc]
+
+
+def test_level_angle_table_matches_quantize():
+    spec = RobotSpec(pattern="SLLSL", n_levels=4)
+    table = spec.level_angle_table()
+    assert table.shape == (5, 4)
+    rng = np.random.default_rng(0)
+    angles = rng.uniform(-1.5, 1.5, 5)
+    fast = np.abs(table - angles[:, None]).argmin(axis=1)
+    assert fast.tolist() == [spec.quantize(i, a) for i, a in enumerate(angles)]
