@@ -2,6 +2,9 @@
 
     multiped-lite walk --sim bullet --gait walk --cycles 10 [--pattern SLSLSL] [--seed N]
                        [--gif PATH] [--json]
+    multiped-lite reproduce [--sim lite|bullet] [--pattern SLSLSL] [--ticks N] [--seed N]
+                            [--variant kit|paper] [--out DIR]
+    multiped-lite benchmark [--sims ..] [--methods ..] [--patterns ..] [--seeds N] [--out DIR]
 
 Errors (an unknown simulator or gait, a bad number, a bad pattern) exit with status 2 and
 a one-line message, never a traceback.
@@ -43,6 +46,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     from multiped_lite import __version__
+    from multiped_lite.benchmark import METHODS
 
     ap = _Parser(prog="multiped-lite", description="Multiped robot with logic neurons.")
     ap.add_argument("--version", action="version", version=f"multiped-lite {__version__}")
@@ -55,7 +59,103 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--seed", type=_int, default=0, help="seed of the reset")
     w.add_argument("--gif", type=Path, default=None, help="write an animation of the walk")
     w.add_argument("--json", action="store_true", help="print one JSON object")
+    r = sub.add_parser("reproduce", help="the paper's experiment: logic neurons learn to walk")
+    r.add_argument("--sim", default="lite", help="simulator: lite (2.5D, fast) or bullet (3D)")
+    r.add_argument("--pattern", default="SLSLSL", help="module types front to back")
+    r.add_argument("--ticks", type=_positive_int, default=1500, help="training ticks")
+    r.add_argument("--seed", type=_int, default=0, help="seed of the run")
+    r.add_argument("--variant", default="kit", help="kit (what learns) or paper (literal)")
+    r.add_argument("--out", type=Path, default=Path("out/reproduce"), help="output folder")
+    r.add_argument("--no-gif", action="store_true", help="skip the animation")
+    b = sub.add_parser("benchmark", help="methods x seeds x robots, in parallel")
+    b.add_argument("--sims", default="lite", help="comma-separated: lite,bullet")
+    b.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods")
+    b.add_argument("--patterns", default="SLSLSL", help="comma-separated robots")
+    b.add_argument("--seeds", type=_positive_int, default=10, help="seeds per method and robot")
+    b.add_argument("--ticks", type=_positive_int, default=1500, help="SPI's training ticks")
+    b.add_argument("--baseline-factor", type=_positive_int, default=20, help="baselines' budget")
+    b.add_argument("--workers", type=_positive_int, default=None, help="parallel processes")
+    b.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
     return ap
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    from multiped_lite.benchmark import METHODS, markdown_table, run_benchmark
+    from multiped_lite.env import SIMULATORS
+    from multiped_lite.robot import RobotSpec
+
+    sims = [s for s in args.sims.split(",") if s]
+    methods = [m for m in args.methods.split(",") if m]
+    patterns = [p for p in args.patterns.split(",") if p]
+    for s in sims:
+        if s not in SIMULATORS:
+            raise CliError(f"unknown simulator {s!r}: use one of {', '.join(SIMULATORS)}")
+    for m in methods:
+        if m not in METHODS:
+            raise CliError(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
+    for p in patterns:
+        try:
+            RobotSpec(pattern=p)
+        except ValueError as e:
+            raise CliError(str(e)) from None
+    result = run_benchmark(
+        sims,
+        methods,
+        patterns,
+        args.seeds,
+        args.ticks,
+        args.baseline_factor,
+        workers=args.workers,
+        out=args.out,
+    )
+
+    print(markdown_table(result["summary"]), end="")
+    for s in result["skipped"]:
+        print(f"skipped: {s}")
+    print(f"wrote {args.out}/ (benchmark.json, benchmark.md, benchmark.png)")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from multiped_lite.env import SIMULATORS
+    from multiped_lite.experiment import VARIANTS, reproduce
+    from multiped_lite.robot import RobotSpec
+
+    if args.sim not in SIMULATORS:
+        raise CliError(f"unknown simulator {args.sim!r}: use one of {', '.join(SIMULATORS)}")
+    if args.variant not in VARIANTS:
+        raise CliError(f"unknown variant {args.variant!r}: use one of {', '.join(VARIANTS)}")
+    try:
+        RobotSpec(pattern=args.pattern)
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out {args.out} exists and is not a folder")
+    print(f"reproducing on {args.sim} ({args.pattern}, {args.ticks} ticks, seed {args.seed}) ...")
+    s = reproduce(
+        args.sim,
+        args.pattern,
+        args.ticks,
+        args.seed,
+        variant=args.variant,
+        out=args.out,
+        animate=not args.no_gif,
+    )
+    frac = s["fraction_of_oracle"]
+    print(
+        f"oracle {s['oracle_bl_per_s']:.4f} BL/s; learned (greedy) {s['final_bl_per_s']:.4f} BL/s"
+        f" = {frac:.0%} of the oracle"
+        if frac is not None
+        else "oracle speed is 0"
+    )
+    print(
+        f"85% of the oracle from tick {s['ticks_to_85pct']}; rules: {s['rules_general']} general,"
+        f" specific {s['rules_specific']}; controller {s['controller_ms_per_tick']:.2f} ms/tick"
+    )
+    print(
+        f"wrote {args.out}/ (summary.json, learning_curve.png, gait.png, filmstrip.png, rules.md)"
+    )
+    return 0
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
@@ -101,7 +201,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        return {"walk": cmd_walk}[args.command](args)
+        commands = {"walk": cmd_walk, "reproduce": cmd_reproduce, "benchmark": cmd_benchmark}
+        return commands[args.command](args)
     except CliError as e:
         print(f"multiped-lite: error: {e}", file=sys.stderr)
         return 2

@@ -131,3 +131,20 @@ def evaluate(env, policy, *, warmup: int = 12, min_ticks: int = 24, seed: int = 
     forward = info["forward_m"] - start
     bl_per_s = forward / spec.body_length_m / (ticks * spec.tick_s)
     return PolicySpeed(float(bl_per_s), float(forward), int(ticks), int(period))
+
+
+def rollout(env, policy, ticks: int, *, seed: int = 0, record: bool = False):
+    """Run `policy` closed-loop from reset: levels commanded per tick (ticks, modules),
+    the forward position after each tick, and the rendered frames when `record`."""
+    obs, info = env.reset(seed=seed)
+    levels, forward, frames = [], [], []
+    if record:
+        frames.append(env.render())
+    for _ in range(ticks):
+        a = np.asarray(policy(obs))
+        obs, _, _, _, info = env.step(a)
+        levels.append(a)
+        forward.append(info["forward_m"])
+        if record:
+            frames.append(env.render())
+    return np.array(levels, dtype=np.int64), np.array(forward), frames

@@ -31,7 +31,8 @@ import numpy as np
 from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.robot import RobotSpec
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+CANDIDATES = 10  # best gaits kept from the typed stage (they seed the 3D search)
 
 
 def module1_cycles(n_levels: int, max_period: int) -> list[tuple[int, ...]]:
@@ -62,6 +63,7 @@ class OracleResult:
     period: int
     evaluations: int
     settings: dict = field(default_factory=dict)
+    candidates: list[dict] = field(default_factory=list)  # the best gaits of the typed stage
 
     def policy(self, n_levels: int) -> TablePolicy:
         return TablePolicy.from_gait(np.array(self.gait), n_levels)
@@ -117,7 +119,7 @@ def search(
     env,
     *,
     max_period: int = 4,
-    exhaustive_limit: int = 6561,
+    exhaustive_limit: int = 729,
     starts: int = 2,
     refine_top: int = 3,
     warmup: int = 12,
@@ -154,12 +156,7 @@ def search(
                 g = _typed_gait(spec, m1, rng.integers(0, k, p), rng.integers(0, k, p))
                 found.append(_ascent(f, g, groups, k))
     found.sort(key=lambda vg: -vg[0])
-    best_v, best_g = found[0]
-    for _, g in found[:refine_top]:
-        cells = [[(t, j)] for j in range(1, n) for t in range(g.shape[0])]
-        v2, g2 = _ascent(f, g, cells, k)
-        if v2 > best_v:
-            best_v, best_g = v2, g2
+    best_v, best_g = _refine(f, found, refine_top)
     settings = dict(
         max_period=max_period,
         exhaustive_limit=exhaustive_limit,
@@ -177,7 +174,34 @@ def search(
         period=int(best_g.shape[0]),
         evaluations=len(f.cache),
         settings=settings,
+        candidates=[{"bl_per_s": float(v), "gait": g.tolist()} for v, g in found[:CANDIDATES]],
     )
+
+
+def _refine(f, found: list[tuple[float, np.ndarray]], top: int) -> tuple[float, np.ndarray]:
+    """Per-module coordinate ascent from the `top` best gaits; the best result."""
+    best_v, best_g = found[0]
+    for _, g in found[:top]:
+        cells = [[(t, j)] for j in range(1, g.shape[1]) for t in range(g.shape[0])]
+        v2, g2 = _ascent(f, g, cells, f.spec.n_levels)
+        if v2 > best_v:
+            best_v, best_g = v2, g2
+    return best_v, best_g
+
+
+def transfer(
+    env, candidates: list[dict], *, refine_top: int = 2, warmup: int = 12, min_ticks: int = 24
+) -> tuple[float, np.ndarray, int]:
+    """Re-evaluate another model's best gaits on `env`, then refine the best per module.
+
+    How the 3D oracle is found: a search of the whole class costs too many 3D evaluations,
+    so the lite model's best gaits seed it. Returns (bl_per_s, gait, evaluations).
+    """
+    f = _Evaluator(env, warmup, min_ticks)
+    found = [(f(np.array(c["gait"], dtype=np.int64)), np.array(c["gait"])) for c in candidates]
+    found.sort(key=lambda vg: -vg[0])
+    v, g = _refine(f, found, refine_top)
+    return float(v), g, len(f.cache)
 
 
 def brute_force(env, *, warmup: int = 12, min_ticks: int = 24) -> tuple[float, np.ndarray]:
@@ -214,18 +238,16 @@ def _cache_path(sim: str, spec: RobotSpec, settings: dict) -> Path:
 def oracle(
     sim: str, spec: RobotSpec | None = None, *, cache: bool = True, **settings
 ) -> OracleResult:
-    """The oracle for (simulator, spec), from the cache when it has been found before."""
+    """The oracle for (simulator, spec), from the cache when it has been found before.
+
+    On ``"lite"`` the search of the module docstring; on ``"bullet"`` the lite oracle's best
+    gaits re-evaluated in 3D and refined there per module (`transfer`).
+    """
     from multiped_lite.env import make_env
 
     spec = spec or RobotSpec()
     defaults = dict(
-        max_period=4,
-        exhaustive_limit=6561,
-        starts=2,
-        refine_top=3,
-        warmup=12,
-        min_ticks=24,
-        seed=0,
+        max_period=4, exhaustive_limit=729, starts=2, refine_top=3, warmup=12, min_ticks=24, seed=0
     )
     unknown = sorted(set(settings) - set(defaults))
     if unknown:
@@ -234,15 +256,37 @@ def oracle(
     path = _cache_path(sim, spec, defaults)
     if cache and path.exists():
         try:
-            d = json.loads(path.read_text())
-            return OracleResult(**d)
+            return OracleResult(**json.loads(path.read_text()))
         except (ValueError, TypeError) as e:
             warnings.warn(f"ignoring a broken oracle cache file {path}: {e}", stacklevel=2)
-    env = make_env(sim, spec=spec)
-    try:
-        result = search(env, **defaults)
-    finally:
-        env.close()
+    if sim == "bullet":
+        lite = oracle("lite", spec, cache=cache, **settings)
+        env = make_env("bullet", spec=spec)
+        try:
+            v, g, evals = transfer(
+                env,
+                lite.candidates + [{"gait": lite.gait}],
+                refine_top=min(2, defaults["refine_top"]),
+                warmup=defaults["warmup"],
+                min_ticks=defaults["min_ticks"],
+            )
+        finally:
+            env.close()
+        result = OracleResult(
+            "bullet",
+            spec.pattern,
+            v,
+            g.tolist(),
+            int(g.shape[0]),
+            evals,
+            {**defaults, "method": "lite candidates, refined in 3D"},
+        )
+    else:
+        env = make_env(sim, spec=spec)
+        try:
+            result = search(env, **defaults)
+        finally:
+            env.close()
     if cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")

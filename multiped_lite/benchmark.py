@@ -1,0 +1,259 @@
+"""Methods × seeds × robots under one tick-budget accounting, run in parallel processes.
+
+Every simulated control tick a learner uses counts: the online learners (SPI, Q-learning,
+random) use one per training tick; the evolution strategy uses every tick of every
+evaluation of every population member. The greedy speed of each learner is measured on
+a separate copy of the robot every `eval_every` ticks (measuring is free for all of them).
+Each run is seeded and independent of the others and of the order they run in.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+METHODS = ("spi", "spi-paper", "q-independent", "q-joint", "evolution", "random", "walk")
+
+
+def _curve_at(points: list[tuple[int, float]], ticks: list[int]) -> list[tuple[int, float]]:
+    """Best-so-far value of a (ticks used, value) sequence sampled at `ticks` (None before
+    the first value)."""
+    out, k, best = [], 0, None
+    for t in ticks:
+        while k < len(points) and points[k][0] <= t:
+            best = points[k][1]
+            k += 1
+        out.append((t, best))
+    return out
+
+
+def run_one(
+    method: str, sim: str, pattern: str, seed: int, ticks: int, eval_every: int = 50
+) -> dict:
+    """One seeded run of one method; returns its greedy-speed curve and final speed."""
+    from multiped_lite.env import make_env
+    from multiped_lite.experiment import VARIANTS, make_network
+    from multiped_lite.robot import RobotSpec
+    from multiped_lite.train import train
+
+    spec = RobotSpec(pattern=pattern)
+    row = {"method": method, "sim": sim, "pattern": pattern, "seed": seed, "ticks": ticks}
+    if method in ("spi", "spi-paper"):
+        variant = "kit" if method == "spi" else "paper"
+        env = make_env(sim, spec=spec, **VARIANTS[variant]["env"])
+        res = train(env, make_network(spec, variant, seed), ticks, seed=seed, eval_every=eval_every)
+        row["curve"] = res.greedy
+        row["controller_ms_per_tick"] = res.controller_ms_per_tick
+    elif method.startswith("q-"):
+        from multiped_lite.baselines.qlearning import QLearning
+
+        env = make_env(sim, spec=spec)
+        q = QLearning(pattern, spec.n_levels, mode=method[2:], random_state=seed)
+        res = train(env, q, ticks, seed=seed, eval_every=eval_every)
+        row["curve"] = res.greedy
+        row["controller_ms_per_tick"] = res.controller_ms_per_tick
+    elif method == "evolution":
+        from multiped_lite.baselines.evolution import evolve
+
+        env = make_env(sim, spec=spec)
+        evo = evolve(env, ticks, seed=seed)
+        marks = list(range(eval_every, ticks + 1, eval_every)) or [ticks]
+        row["curve"] = _curve_at(evo.curve, marks)
+    elif method == "random":
+        from multiped_lite.baselines.simple import RandomPolicy
+
+        env = make_env(sim, spec=spec)
+        res = train(env, RandomPolicy(pattern, spec.n_levels, random_state=seed), ticks, seed=seed)
+        f = np.concatenate([[0.0], res.forward_m])
+        marks = list(range(eval_every, ticks + 1, eval_every)) or [ticks]
+        row["curve"] = [
+            (t, float((f[t] - f[t - eval_every]) / spec.body_length_m / (eval_every * spec.tick_s)))
+            for t in marks
+        ]
+    elif method == "walk":
+        from multiped_lite.baselines.simple import hand_policy
+        from multiped_lite.policy import evaluate
+
+        env = make_env(sim, spec=spec)
+        v = evaluate(env, hand_policy("walk", spec)).bl_per_s
+        row["curve"] = [(t, v) for t in range(eval_every, ticks + 1, eval_every)] or [(ticks, v)]
+    else:
+        raise ValueError(f"unknown method {method!r}: use one of {', '.join(METHODS)}")
+    env.close()
+    row["curve"] = [(int(t), None if v is None else float(v)) for t, v in row["curve"]]
+    row["final_bl_per_s"] = row["curve"][-1][1] if row["curve"] else None
+    return row
+
+
+def _ticks_to(curve, target) -> int | None:
+    hit = None
+    for t, v in curve:
+        if v is not None and v >= target:
+            hit = t if hit is None else hit
+        else:
+            hit = None
+    return hit
+
+
+def run_benchmark(
+    sims=("lite",),
+    methods=METHODS,
+    patterns=("SLSLSL",),
+    seeds: int = 10,
+    ticks: int = 1500,
+    baseline_factor: int = 20,
+    eval_every: int = 50,
+    workers: int | None = None,
+    out: str | Path | None = None,
+) -> dict:
+    """Run every (sim, method, pattern, seed); summarize medians and spreads per method."""
+    from multiped_lite.baselines.oracle import oracle
+    from multiped_lite.robot import RobotSpec
+
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
+    oracles = {(s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in sims for p in patterns}
+    jobs, skipped = [], []
+    for sim in sims:
+        for method in methods:
+            budget = ticks if method.startswith("spi") else ticks * baseline_factor
+            every = eval_every if method.startswith("spi") else eval_every * baseline_factor // 4
+            for p in patterns:
+                if method == "q-joint" and 3 ** len(p) > 4096:
+                    skipped.append(f"q-joint on {p}: 3^{len(p)} joint actions is too many")
+                    continue
+                for seed in range(seeds):
+                    jobs.append((method, sim, p, seed, budget, max(every, 1)))
+    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            rows = list(pool.map(run_one, *zip(*jobs, strict=True)))
+    else:
+        rows = [run_one(*j) for j in jobs]
+    for r in rows:
+        o = oracles[(r["sim"], r["pattern"])]
+        r["oracle_bl_per_s"] = o
+        final = r["final_bl_per_s"]
+        r["fraction_of_oracle"] = final / o if o > 0 and final is not None else None
+        r["ticks_to_85pct"] = _ticks_to(r["curve"], 0.85 * o)
+    summary = summarize(rows, spi_ticks=ticks)
+    result = {
+        "sims": list(sims),
+        "methods": list(methods),
+        "patterns": list(patterns),
+        "seeds": seeds,
+        "ticks": ticks,
+        "baseline_factor": baseline_factor,
+        "oracles": {f"{s}/{p}": v for (s, p), v in oracles.items()},
+        "summary": summary,
+        "skipped": sorted(set(skipped)),
+        "runs": rows,
+    }
+    if out is not None:
+        _write(Path(out), result)
+    return result
+
+
+def summarize(rows: list[dict], spi_ticks: int) -> list[dict]:
+    """Per (sim, pattern, method): median and quartiles of the fraction of the oracle at the
+    end and at `spi_ticks`, seeds reaching 85%, and the median ticks to 85%."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["sim"], r["pattern"], r["method"]), []).append(r)
+    out = []
+    for (sim, pattern, method), rs in sorted(groups.items()):
+        o = rs[0]["oracle_bl_per_s"]
+        final = np.array([r["fraction_of_oracle"] for r in rs], dtype=float)
+        at = np.array([_value_at(r["curve"], spi_ticks) / o for r in rs], dtype=float)
+        reach = [r["ticks_to_85pct"] for r in rs if r["ticks_to_85pct"] is not None]
+        out.append(
+            {
+                "sim": sim,
+                "pattern": pattern,
+                "method": method,
+                "seeds": len(rs),
+                "budget_ticks": rs[0]["ticks"],
+                "fraction_final_median": float(np.nanmedian(final)),
+                "fraction_final_q25": float(np.nanpercentile(final, 25)),
+                "fraction_final_q75": float(np.nanpercentile(final, 75)),
+                "fraction_at_spi_budget_median": float(np.nanmedian(at)),
+                "seeds_reaching_85pct": len(reach),
+                "ticks_to_85pct_median": float(np.median(reach)) if reach else None,
+            }
+        )
+    return out
+
+
+def _value_at(curve, tick) -> float:
+    v = float("nan")
+    for t, x in curve:
+        if t <= tick:
+            v = float("nan") if x is None else x
+    return v
+
+
+def markdown_table(summary: list[dict]) -> str:
+    lines = [
+        "| sim | robot | method | seeds | budget (ticks) | fraction of oracle: median [q25, q75] "
+        "| at SPI budget | seeds ≥ 85% | median ticks to 85% |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summary:
+        tt = "—" if s["ticks_to_85pct_median"] is None else f"{s['ticks_to_85pct_median']:.0f}"
+        lines.append(
+            f"| {s['sim']} | {s['pattern']} | {s['method']} | {s['seeds']} | {s['budget_ticks']} "
+            f"| {s['fraction_final_median']:.2f} [{s['fraction_final_q25']:.2f}, "
+            f"{s['fraction_final_q75']:.2f}] | {s['fraction_at_spi_budget_median']:.2f} "
+            f"| {s['seeds_reaching_85pct']}/{s['seeds']} | {tt} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _write(out: Path, result: dict) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "benchmark.json").write_text(json.dumps(result, indent=1) + "\n")
+    (out / "benchmark.md").write_text(markdown_table(result["summary"]))
+    plot_benchmark(result, out / "benchmark.png")
+
+
+def plot_benchmark(result: dict, path) -> None:
+    """Median and inter-quartile band of the fraction of the oracle against ticks."""
+    import matplotlib.pyplot as plt
+
+    keys = sorted({(r["sim"], r["pattern"]) for r in result["runs"]})
+    fig, axes = plt.subplots(1, len(keys), figsize=(6 * len(keys), 3.8), squeeze=False)
+    for ax, (sim, pattern) in zip(axes[0], keys, strict=True):
+        for method in result["methods"]:
+            rs = [
+                r
+                for r in result["runs"]
+                if r["method"] == method and r["sim"] == sim and r["pattern"] == pattern
+            ]
+            if not rs or not rs[0]["curve"]:
+                continue
+            t = np.array([p[0] for p in rs[0]["curve"]])
+            o = rs[0]["oracle_bl_per_s"]
+            v = np.array(
+                [[np.nan if x is None else x / o for _, x in r["curve"]] for r in rs], dtype=float
+            )
+            with warnings.catch_warnings():  # ticks before a method's first measurement
+                warnings.simplefilter("ignore", RuntimeWarning)
+                med = np.nanmedian(v, axis=0)
+                lo, hi = np.nanpercentile(v, 25, axis=0), np.nanpercentile(v, 75, axis=0)
+            ax.plot(t, med, label=method)
+            ax.fill_between(t, lo, hi, alpha=0.2)
+        ax.axhline(0.85, color="0.5", ls=":", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_xlabel("simulated ticks used (log)")
+        ax.set_ylabel("greedy speed / oracle")
+        ax.set_title(f"{pattern} on {sim}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)

@@ -1,0 +1,562 @@
+"""Logic neurons and the network of neurons sharing one rule base (joint training).
+
+A :class:`LogicNeuron` controls one module. For its current inputs it takes, for every
+candidate output y, the applicable rules concluding ``output(i) = y`` (most specific first)
+and sends the output whose rule predicts the highest reward. With no applicable rule it
+explores, and with a small probability it explores anyway.
+
+A :class:`LogicNetwork` holds one neuron per module, records the experience every tick and
+re-runs the SPI search when step cycles close. Exploration is a network-level policy
+(DESIGN.md §3): ``"neuron"`` is the paper's scheme (every neuron draws on its own);
+``"type"`` shares the exploration draw and the explored level among the modules of one
+type; ``"gait"`` adds whole-gait exploration: at a cycle start, with probability
+``gait_prob``, one type's output in one phase of the last cycle is switched to a non-greedy
+level and held for ``gait_hold`` cycles.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .experience import Experience
+from .predicates import InputPredicate, NeuronPredicate, TypePredicate, Vocabulary
+from .rules import Rule, RuleSet
+from .spi import SPISearch
+
+__all__ = ["Decision", "LogicNeuron", "LogicNetwork", "EXPLORATION"]
+
+EXPLORATION = ("neuron", "type", "gait")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One neuron's decision at one tick and why it was taken."""
+
+    neuron: int  # 0-based
+    inputs: tuple[int, ...]
+    level: int
+    symbol: str
+    rule: Rule | None  # the rule that decided (None: exploration or no rule)
+    values: tuple[float, ...]  # predicted reward per level (nan: no applicable rule)
+    reason: str  # "rule", "explore", "no rule", "gait variant"
+
+    def __str__(self) -> str:
+        head = f"module {self.neuron + 1}: input={list(self.inputs)} -> output(i)={self.symbol}"
+        if self.reason == "rule":
+            return f"{head} by rule #{self.rule.id} {self.rule}"
+        if self.reason == "gait variant":
+            return f"{head} (held gait variant under exploration)"
+        if self.reason == "explore":
+            return f"{head} (exploration)"
+        return f"{head} (no applicable rule)"
+
+
+class _RuleIndex:
+    """Accepted rules grouped for fast lookup of the applicable rules of a neuron."""
+
+    def __init__(self, rules: RuleSet | None, vocabulary: Vocabulary, use_roots: bool) -> None:
+        self.vocabulary = vocabulary
+        self.cache: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, tuple]] = {}
+        self.entries: list[tuple[Rule, int, str | None, dict[int, int], int]] = []
+        if rules is None:
+            return
+        for r in rules:
+            if r.is_root and not use_roots:
+                continue
+            neuron = next((p.j - 1 for p in r.premise if isinstance(p, NeuronPredicate)), -1)
+            mtype = next((p.module_type for p in r.premise if isinstance(p, TypePredicate)), None)
+            conds = {p.k - 1: p.value for p in r.premise if isinstance(p, InputPredicate)}
+            sym = vocabulary.symbol_index.get(r.conclusion.symbol, -1)
+            self.entries.append((r, neuron, mtype, conds, sym))
+
+    def values(self, neuron: int, inputs: tuple[int, ...]) -> tuple[np.ndarray, tuple]:
+        """Predicted reward per level (nan if no rule) and the deciding rule per level."""
+        key = (neuron, inputs)
+        hit = self.cache.get(key)
+        if hit is not None:
+            return hit
+        voc = self.vocabulary
+        syms = voc.symbol_table[neuron]
+        ntype = voc.neuron_types[neuron]
+        best: list[Rule | None] = [None] * voc.n_levels
+        for r, j, mtype, conds, sym in self.entries:
+            if j >= 0 and j != neuron:
+                continue
+            if mtype is not None and mtype != ntype:
+                continue
+            if any(inputs[k] != v for k, v in conds.items()):
+                continue
+            hits = np.flatnonzero(syms == sym)
+            if not hits.size:
+                continue
+            lv = int(hits[0])
+            b = best[lv]
+            # most specific first; then the higher estimate; then the lower id
+            if b is None or (r.specificity, r.estimate, -r.id) > (b.specificity, b.estimate, -b.id):
+                best[lv] = r
+        vals = np.array([np.nan if b is None else b.estimate for b in best])
+        out = (vals, tuple(best))
+        self.cache[key] = out
+        return out
+
+
+class LogicNeuron:
+    """A trainable logic neuron controlling one module (0-based ``index``).
+
+    Parameters
+    ----------
+    index : the module it controls (0-based; printed 1-based as in the paper).
+    vocabulary : predicate sets of the network.
+    rules : the (shared) rule base; None = no rules yet.
+    epsilon : probability of exploring although a rule applies.
+    use_roots : let the most general rules ``∀i (Y(i) → r)`` decide too (default off:
+        with no accepted rule the neuron explores).
+    random_state : seed of its own generator (used by :meth:`act`).
+    """
+
+    def __init__(
+        self,
+        index: int,
+        vocabulary: Vocabulary,
+        rules: RuleSet | None = None,
+        epsilon: float = 0.05,
+        use_roots: bool = False,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        if not 0 <= index < vocabulary.n_neurons:
+            raise ValueError(f"neuron index {index} outside 0..{vocabulary.n_neurons - 1}")
+        self.index = index
+        self.vocabulary = vocabulary
+        self.epsilon = epsilon
+        self.use_roots = use_roots
+        self.rng = np.random.default_rng(random_state)
+        self.set_rules(rules)
+
+    def set_rules(self, rules: RuleSet | None, index: _RuleIndex | None = None) -> None:
+        """Use ``rules`` from now on (``index``: a prebuilt shared lookup)."""
+        self.rules = rules
+        self._index = index or _RuleIndex(rules, self.vocabulary, self.use_roots)
+        self._greedy_cache: dict[tuple, Decision] = {}
+
+    @property
+    def module_type(self) -> str:
+        return self.vocabulary.neuron_types[self.index]
+
+    def values(self, inputs: Sequence[int]) -> np.ndarray:
+        """Predicted reward of every output level (nan: no applicable rule)."""
+        return self._index.values(self.index, tuple(int(x) for x in inputs))[0].copy()
+
+    def greedy(self, inputs: Sequence[int], default_level: int = 0) -> Decision:
+        """The decision without exploration (``default_level`` when no rule applies)."""
+        inputs = tuple(int(x) for x in inputs)
+        key = (inputs, default_level)
+        d = self._greedy_cache.get(key)
+        if d is not None:
+            return d
+        vals, rules = self._index.values(self.index, inputs)
+        if np.all(np.isnan(vals)):
+            lv, rule, reason = default_level, None, "no rule"
+            sym = self.vocabulary.symbol(self.index, lv) if 0 <= lv < len(vals) else "?"
+        else:
+            lv = int(np.nanargmax(vals))  # ties: the lowest level
+            rule, reason = rules[lv], "rule"
+            sym = self.vocabulary.symbol(self.index, lv)
+        d = Decision(self.index, inputs, lv, sym, rule, tuple(float(v) for v in vals), reason)
+        self._greedy_cache[key] = d
+        return d
+
+    def act(self, inputs: Sequence[int]) -> Decision:
+        """Decide with the paper's exploration: random level with prob. epsilon or no rule."""
+        d = self.greedy(inputs)
+        u = self.rng.random()
+        if d.reason == "no rule" or u < self.epsilon:
+            lv = int(self.rng.integers(self.vocabulary.n_levels))
+            return _replace(d, lv, self.vocabulary, "explore" if d.reason == "rule" else d.reason)
+        return d
+
+    def explain(self, inputs: Sequence[int]) -> str:
+        """Which rule decides for these inputs and what every output is predicted to earn."""
+        d = self.greedy(inputs)
+        _, rules = self._index.values(self.index, d.inputs)
+        lines = [str(d)]
+        for lv, (v, r) in enumerate(zip(d.values, rules, strict=True)):
+            sym = self.vocabulary.symbol(self.index, lv)
+            lines.append(
+                f"  {sym:>8}: "
+                + ("no applicable rule" if r is None else f"r={v:.4g} by #{r.id} {r.formula}")
+            )
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        n = 0 if self.rules is None else len(self.rules.accepted())
+        return (
+            f"LogicNeuron(module {self.index + 1}, type {self.module_type}, "
+            f"{n} rules, epsilon={self.epsilon})"
+        )
+
+
+def _replace(d: Decision, level: int, voc: Vocabulary, reason: str) -> Decision:
+    return Decision(d.neuron, d.inputs, level, voc.symbol(d.neuron, level), None, d.values, reason)
+
+
+class LogicNetwork:
+    """n logic neurons sharing one rule base, learning online from step cycles.
+
+    Typical loop::
+
+        obs, info = env.reset()
+        for t in range(1, n_ticks + 1):
+            a = net.act(obs, t)
+            obs, _, _, _, info = env.step(a)
+            if info.get("cycle"):
+                net.observe_cycle(**info["cycle"])
+
+    Parameters
+    ----------
+    pattern, n_levels, input_sizes, output_symbols, type_predicates : the vocabulary
+        (see :class:`~.predicates.Vocabulary`); ``input_sizes`` default ``(n_levels,)*2``
+        = (level of module 1 now, at the previous tick).
+    exploration : ``"neuron"`` (paper), ``"type"`` (shared per type) or ``"gait"``
+        (per type + whole-gait variants held for several cycles; default).
+    epsilon : per-tick exploration probability (per neuron or per type).
+    gait_prob, gait_hold : probability of starting a gait variant at a cycle start and the
+        number of cycles it is held.
+    test, alpha, min_support, evidence, min_gain, max_depth : of the SPI search.
+    window : keep only this many most recent records (None: all).
+    refit_every : re-run the search every this many closed cycles.
+    use_roots : let the root rules decide as well.
+    random_state : seed; the same seed gives bitwise the same decisions and rules.
+    """
+
+    def __init__(
+        self,
+        pattern: str = "SLSLSL",
+        n_levels: int = 3,
+        input_sizes: Sequence[int] | None = None,
+        *,
+        output_symbols="typed",
+        type_predicates: bool = False,
+        exploration: str = "gait",
+        epsilon: float = 0.05,
+        gait_prob: float = 0.2,
+        gait_hold: int = 4,
+        test: str = "mannwhitney",
+        alpha: float = 0.05,
+        min_support: float = 4,
+        evidence: str = "cycle",
+        min_gain: float = 0.0,
+        max_depth: int | None = None,
+        window: int | None = None,
+        refit_every: int = 1,
+        use_roots: bool = False,
+        random_state: int | None = None,
+    ) -> None:
+        if exploration not in EXPLORATION:
+            raise ValueError(f"exploration must be one of {EXPLORATION}, got {exploration!r}")
+        if refit_every < 1 or gait_hold < 1:
+            raise ValueError("refit_every and gait_hold must be >= 1")
+        self.pattern = pattern
+        self.n_levels = n_levels
+        self.input_sizes = input_sizes
+        self.output_symbols = output_symbols
+        self.type_predicates = type_predicates
+        self.exploration = exploration
+        self.epsilon = epsilon
+        self.gait_prob = gait_prob
+        self.gait_hold = gait_hold
+        self.test = test
+        self.alpha = alpha
+        self.min_support = min_support
+        self.evidence = evidence
+        self.min_gain = min_gain
+        self.max_depth = max_depth
+        self.window = window
+        self.refit_every = refit_every
+        self.use_roots = use_roots
+        self.random_state = random_state
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> LogicNetwork:
+        """Forget experience, rules and exploration state (keep hyperparameters)."""
+        self.vocabulary_ = Vocabulary(
+            self.pattern,
+            self.n_levels,
+            self.input_sizes,
+            self.output_symbols,
+            type_predicates=self.type_predicates,
+        )
+        voc = self.vocabulary_
+        self.rng_ = np.random.default_rng(self.random_state)
+        self.search_ = SPISearch(
+            voc,
+            test=self.test,
+            alpha=self.alpha,
+            min_support=self.min_support,
+            evidence=self.evidence,
+            min_gain=self.min_gain,
+            max_depth=self.max_depth,
+        )
+        self.experience_ = Experience(voc.n_inputs, window=self.window)
+        self.neurons_ = [
+            LogicNeuron(i, voc, None, self.epsilon, self.use_roots, self.rng_)
+            for i in range(voc.n_neurons)
+        ]
+        self.rules_ = RuleSet([], voc)
+        self._index = _RuleIndex(None, voc, self.use_roots)
+        self._greedy_cache = {}
+        self.decisions_: list[Decision] = []
+        self.n_cycles_ = 0
+        self.rule_spans_: dict[str, list[list]] = {}  # formula -> [[from, to or None], ...]
+        self.variant_: dict | None = None
+        self._tick_obs: dict[int, tuple[int, ...]] = {}
+        self._last_tick: int | None = None
+        return self
+
+    @property
+    def n_neurons(self) -> int:
+        return self.vocabulary_.n_neurons
+
+    def _set_rules(self, rules: RuleSet, tick: int | None) -> None:
+        self.rules_ = rules
+        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots)
+        self._greedy_cache: dict[tuple, list[Decision]] = {}
+        for n in self.neurons_:
+            n.set_rules(rules, self._index)
+        t = -1 if tick is None else tick
+        now = {r.formula for r in rules.accepted()}
+        for f in now:
+            spans = self.rule_spans_.setdefault(f, [])
+            if not spans or spans[-1][1] is not None:
+                spans.append([t, None])
+        for f, spans in self.rule_spans_.items():
+            if f not in now and spans[-1][1] is None:
+                spans[-1][1] = t
+
+    @property
+    def first_seen_(self) -> dict[str, int]:
+        """Formula -> tick at which the rule was first accepted."""
+        return {f: spans[0][0] for f, spans in self.rule_spans_.items()}
+
+    def stable_since(self, formula: str) -> int | None:
+        """Tick since which the rule has stayed in the rule base (None: not in it now)."""
+        spans = self.rule_spans_.get(formula)
+        if not spans or spans[-1][1] is not None:
+            return None
+        return spans[-1][0]
+
+    def fit(self, experience: Experience | None = None) -> LogicNetwork:
+        """Run SPI on ``experience`` (default: the network's own) and use the rules."""
+        exp = self.experience_ if experience is None else experience
+        self.search_.fit(exp)
+        self._set_rules(self.search_.rules_, exp.last_tick)
+        return self
+
+    @property
+    def fit_seconds_(self) -> float:
+        return getattr(self.search_, "fit_seconds_", 0.0)
+
+    # ------------------------------------------------------------------ acting
+    def _obs(self, obs) -> tuple[int, ...]:
+        x = np.asarray(obs).reshape(-1)
+        voc = self.vocabulary_
+        if x.shape[0] != voc.n_inputs:
+            raise ValueError(f"expected {voc.n_inputs} inputs, got {x.shape[0]}")
+        xi = tuple(int(v) for v in x)
+        if any(not 0 <= v < s for v, s in zip(xi, voc.input_sizes, strict=True)):
+            raise ValueError(f"inputs {xi} outside the ranges {voc.input_sizes}")
+        return xi
+
+    def greedy_action(self, obs, default_level: int = 0) -> np.ndarray:
+        """Decisions without exploration and without recording (for evaluation);
+        ``default_level`` where no rule applies (e.g. -1 to mark those neurons)."""
+        x = self._obs(obs)
+        return np.array([n.greedy(x, default_level).level for n in self.neurons_], dtype=np.int64)
+
+    def act(self, obs, tick: int) -> np.ndarray:
+        """Decide every neuron's output level for this tick and record the experience."""
+        x = self._obs(obs)
+        voc = self.vocabulary_
+        L = voc.n_levels
+        greedy = self._greedy_cache.get(x)
+        if greedy is None:
+            greedy = self._greedy_cache[x] = [n.greedy(x) for n in self.neurons_]
+        out: list[Decision] = []
+        if self.exploration == "neuron":
+            u = self.rng_.random(2 * len(greedy))  # per neuron: explore?, random level
+            for k, d in enumerate(greedy):
+                if d.reason == "no rule" or u[2 * k] < self.epsilon:
+                    lv = min(int(u[2 * k + 1] * L), L - 1)
+                    d = _replace(d, lv, voc, "explore" if d.reason == "rule" else "no rule")
+                out.append(d)
+        else:
+            types = voc.module_types
+            u = self.rng_.random(2 * len(types))  # one draw and one random level per type
+            draws = {
+                t: (u[2 * k] < self.epsilon, min(int(u[2 * k + 1] * L), L - 1))
+                for k, t in enumerate(types)
+            }
+            v = self.variant_
+            for d in greedy:
+                t = voc.neuron_types[d.neuron]
+                explore, lv = draws[t]
+                if v is not None and v["type"] == t and v["phase"] == x:
+                    d = _replace(d, v["level"], voc, "gait variant")
+                elif d.reason == "no rule" or explore:
+                    d = _replace(d, lv, voc, "explore" if d.reason == "rule" else "no rule")
+                out.append(d)
+        self.decisions_ = out
+        levels = np.array([d.level for d in out], dtype=np.int64)
+        self.experience_.record(tick, x, levels)
+        self._tick_obs[tick] = x
+        if len(self._tick_obs) > 10_000:  # cycles never closed: keep memory bounded
+            for t in sorted(self._tick_obs)[:5_000]:
+                del self._tick_obs[t]
+        self._last_tick = tick
+        return levels
+
+    # ------------------------------------------------------------------ learning
+    def observe_cycle(self, first_tick: int, last_tick: int, r: float, **info) -> int:
+        """A step cycle closed: reward ticks ``first..last`` with ``r``, update the rules.
+
+        Extra keys of the environment's ``info["cycle"]`` are ignored. Returns the number
+        of records that got the reward.
+        """
+        n = self.experience_.assign_reward(first_tick, last_tick, r)
+        self.n_cycles_ += 1
+        if self.n_cycles_ % self.refit_every == 0:
+            self.search_.fit(self.experience_)
+            self._set_rules(self.search_.rules_, last_tick)
+        phases = list(
+            dict.fromkeys(
+                self._tick_obs[t] for t in range(first_tick, last_tick + 1) if t in self._tick_obs
+            )
+        )
+        for t in [t for t in self._tick_obs if t <= last_tick]:
+            del self._tick_obs[t]
+        if self.exploration == "gait":
+            self._gait_step(phases)
+        return n
+
+    def _gait_step(self, phases: list[tuple[int, ...]]) -> None:
+        """At a cycle start: count down the held variant or start a new one."""
+        rng = self.rng_
+        if self.variant_ is not None:
+            self.variant_["cycles_left"] -= 1
+            if self.variant_["cycles_left"] <= 0:
+                self.variant_ = None
+            return
+        if not phases or rng.random() >= self.gait_prob:
+            return
+        voc = self.vocabulary_
+        t = voc.module_types[int(rng.integers(len(voc.module_types)))]
+        phase = phases[int(rng.integers(len(phases)))]
+        first = voc.neuron_types.index(t)
+        greedy = self.neurons_[first].greedy(phase).level
+        others = [lv for lv in range(voc.n_levels) if lv != greedy]
+        level = others[int(rng.integers(len(others)))]
+        self.variant_ = {"type": t, "phase": phase, "level": level, "cycles_left": self.gait_hold}
+
+    # ------------------------------------------------------------------ checkpoints
+    _PARAMS = (
+        "pattern",
+        "n_levels",
+        "input_sizes",
+        "output_symbols",
+        "type_predicates",
+        "exploration",
+        "epsilon",
+        "gait_prob",
+        "gait_hold",
+        "test",
+        "alpha",
+        "min_support",
+        "evidence",
+        "min_gain",
+        "max_depth",
+        "window",
+        "refit_every",
+        "use_roots",
+        "random_state",
+    )
+
+    def get_params(self) -> dict:
+        """The hyperparameters (JSON-able): ``LogicNetwork(**net.get_params())`` is a twin."""
+        out = {k: getattr(self, k) for k in self._PARAMS}
+        if out["input_sizes"] is not None:
+            out["input_sizes"] = [int(s) for s in out["input_sizes"]]
+        if not isinstance(out["output_symbols"], str):
+            out["output_symbols"] = {k: list(v) for k, v in out["output_symbols"].items()}
+        return out
+
+    def state_dict(self) -> tuple[dict, dict[str, np.ndarray]]:
+        """(JSON-able state, arrays) from which :meth:`load_state_dict` continues bitwise."""
+        exp_head, arrays = self.experience_.state()
+        v = self.variant_
+        state = {
+            "rng": self.rng_.bit_generator.state,
+            "experience": exp_head,
+            "rules": self.rules_.to_dict(),
+            "n_cycles": self.n_cycles_,
+            "variant": None if v is None else {**v, "phase": list(v["phase"])},
+            "tick_obs": [[t, list(x)] for t, x in self._tick_obs.items()],
+            "last_tick": self._last_tick,
+            "rule_spans": self.rule_spans_,
+        }
+        return state, {f"exp.{k}": a for k, a in arrays.items()}
+
+    def load_state_dict(self, state: dict, arrays: dict[str, np.ndarray]) -> None:
+        """Restore a :meth:`state_dict` (into a network built with the same parameters)."""
+        self.reset()
+        exp_arrays = {k[4:]: a for k, a in arrays.items() if k.startswith("exp.")}
+        self.experience_ = Experience.from_state(state["experience"], exp_arrays)
+        if self.experience_.n_inputs != self.vocabulary_.n_inputs:
+            raise ValueError("the saved experience does not fit this network's inputs")
+        spans = {f: [list(s) for s in sp] for f, sp in state["rule_spans"].items()}
+        self._set_rules(RuleSet.from_dict(state["rules"]), None)
+        self.rule_spans_ = spans
+        self.rng_.bit_generator.state = state["rng"]
+        self.n_cycles_ = int(state["n_cycles"])
+        v = state["variant"]
+        self.variant_ = None if v is None else {**v, "phase": tuple(v["phase"])}
+        self._tick_obs = {int(t): tuple(x) for t, x in state["tick_obs"]}
+        self._last_tick = state["last_tick"]
+
+    # ------------------------------------------------------------------ explaining
+    def explain(self, obs=None, neuron: int | None = None) -> str:
+        """Which rule decided for each neuron: the last decisions, or greedy ones for ``obs``.
+
+        ``neuron`` is 1-based (module number) as in the paper.
+        """
+        if obs is None:
+            if not self.decisions_:
+                return "no decision yet"
+            ds = self.decisions_
+            if neuron is not None:
+                return str(ds[neuron - 1])
+            head = "last decisions:" + (
+                "" if self.variant_ is None else f" (gait variant held: {self.variant_})"
+            )
+            return "\n".join([head, *(str(d) for d in ds)])
+        x = self._obs(obs)
+        ids = range(self.n_neurons) if neuron is None else [neuron - 1]
+        return "\n".join(self.neurons_[i].explain(x) for i in ids)
+
+    def policy_table(self) -> dict[tuple[int, ...], np.ndarray]:
+        """Greedy output level of every neuron for every input combination."""
+        import itertools
+
+        return {
+            x: self.greedy_action(x)
+            for x in itertools.product(*[range(s) for s in self.vocabulary_.input_sizes])
+        }
+
+    def __repr__(self) -> str:
+        return (
+            f"LogicNetwork(pattern={self.pattern!r}, n_levels={self.n_levels}, "
+            f"exploration={self.exploration!r}, {len(self.experience_)} records, "
+            f"{self.n_cycles_} cycles, {len(self.rules_.accepted())} rules)"
+        )

@@ -1,0 +1,388 @@
+"""Predicates of the logic neurons and the vocabulary that defines them.
+
+The paper's rules are built from three sets of predicates over the neuron variable ``i``:
+
+* input predicates ``X``: ``input_k(i) = x`` (the k-th input of neuron i has value x),
+* output predicates ``Y``: ``output(i) = y`` (neuron i sends the output symbol y),
+* neuron predicates ``P``: ``i = j`` (the rule speaks about module j only).
+
+An output symbol that exists only for some neurons is false for all others. With the
+default *type-specific* symbols (DESIGN.md §3, "mixed pooling") S modules output
+``up/mid/down`` and L modules ``forward/mid/back``; a symbol spelled the same in two types
+(``mid``) is qualified with its type (``mid_S``, ``mid_L``) so that a general rule on an L
+output pools exactly the L modules. The paper's shared-symbol variant (``y0, y1, y2`` for
+every module) is ``output_symbols="shared"``. Optional module-type predicates
+``type(i) = S`` sit between general and module-specific rules (an extension, off by default).
+
+Neurons are numbered 1..n in the notation (``i = 1`` is module 1); arrays are 0-based.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "InputPredicate",
+    "OutputPredicate",
+    "NeuronPredicate",
+    "TypePredicate",
+    "Predicate",
+    "Vocabulary",
+    "default_symbols",
+    "predicate_from_dict",
+]
+
+_TYPED_3 = {"S": ("up", "mid", "down"), "L": ("forward", "mid", "back")}
+_TYPED_2 = {"S": ("up", "down"), "L": ("forward", "back")}
+_ENDS = {"S": ("up", "down"), "L": ("forward", "back")}
+
+
+@dataclass(frozen=True)
+class InputPredicate:
+    """``input_k(i) = x``: the k-th input (1-based) of the neuron has value ``x``."""
+
+    k: int
+    value: int
+    label: str | None = field(default=None, compare=False)
+
+    family = "input"
+
+    def __str__(self) -> str:
+        shown = self.label if self.label is not None else self.value
+        return f"input_{self.k}(i)={shown}"
+
+    def sort_key(self) -> tuple:
+        return (2, self.k, self.value)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"kind": "input", "k": self.k, "value": self.value}
+        if self.label is not None:
+            d["label"] = self.label
+        return d
+
+
+@dataclass(frozen=True)
+class OutputPredicate:
+    """``output(i) = y``: the neuron sends output symbol ``y`` (false where y does not exist)."""
+
+    symbol: str
+
+    family = "output"
+
+    def __str__(self) -> str:
+        return f"output(i)={self.symbol}"
+
+    def sort_key(self) -> tuple:
+        return (3, self.symbol)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "output", "symbol": self.symbol}
+
+
+@dataclass(frozen=True)
+class NeuronPredicate:
+    """``i = j``: narrows a rule's scope to module ``j`` (1-based)."""
+
+    j: int
+
+    family = "neuron"
+
+    def __str__(self) -> str:
+        return f"i={self.j}"
+
+    def sort_key(self) -> tuple:
+        return (1, self.j)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "neuron", "j": self.j}
+
+
+@dataclass(frozen=True)
+class TypePredicate:
+    """``type(i) = T``: narrows a rule's scope to the modules of type ``T`` (extension)."""
+
+    module_type: str
+
+    family = "type"
+
+    def __str__(self) -> str:
+        return f"type(i)={self.module_type}"
+
+    def sort_key(self) -> tuple:
+        return (0, self.module_type)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "type", "module_type": self.module_type}
+
+
+Predicate = InputPredicate | OutputPredicate | NeuronPredicate | TypePredicate
+
+
+def predicate_from_dict(d: Mapping[str, Any]) -> Predicate:
+    """Inverse of ``Predicate.to_dict``."""
+    kind = d.get("kind")
+    if kind == "input":
+        return InputPredicate(int(d["k"]), int(d["value"]), d.get("label"))
+    if kind == "output":
+        return OutputPredicate(str(d["symbol"]))
+    if kind == "neuron":
+        return NeuronPredicate(int(d["j"]))
+    if kind == "type":
+        return TypePredicate(str(d["module_type"]))
+    raise ValueError(f"unknown predicate kind {kind!r} in {dict(d)!r}")
+
+
+def default_symbols(module_type: str, n_levels: int) -> tuple[str, ...]:
+    """Type-specific output symbols for ``n_levels`` levels (level 0 first).
+
+    Level 0 = S limbs up / L limbs swept forward; the last level = S down / L back.
+    """
+    if n_levels < 2:
+        raise ValueError("n_levels must be at least 2")
+    if module_type not in _ENDS:
+        raise ValueError(
+            f"no default output symbols for module type {module_type!r}; "
+            "pass output_symbols={type: (symbols...)}"
+        )
+    if n_levels == 3:
+        return _TYPED_3[module_type]
+    if n_levels == 2:
+        return _TYPED_2[module_type]
+    first, last = _ENDS[module_type]
+    return (first, *[f"mid{k}" for k in range(1, n_levels - 1)], last)
+
+
+class Vocabulary:
+    """The predicate sets X, Y, P (and optionally type predicates) of one network.
+
+    Parameters
+    ----------
+    pattern : module types, one letter per module, e.g. ``"SLSLSL"``.
+    n_levels : number of output levels of every module.
+    input_sizes : number of values of each input (all neurons share the same inputs);
+        default ``(n_levels, n_levels)`` = (level of module 1 now, level at previous tick).
+    output_symbols : ``"typed"`` (default; type-specific symbols), ``"shared"`` (the
+        paper's shared symbols ``y0..y{m-1}``) or a mapping type -> symbols per level.
+    type_predicates : add ``type(i) = T`` predicates (extension, default off).
+    neuron_predicates : add ``i = j`` predicates (default on).
+    input_labels : optional per-input value labels used when printing.
+    """
+
+    def __init__(
+        self,
+        pattern: str = "SLSLSL",
+        n_levels: int = 3,
+        input_sizes: Sequence[int] | None = None,
+        output_symbols: str | Mapping[str, Sequence[str]] = "typed",
+        type_predicates: bool = False,
+        neuron_predicates: bool = True,
+        input_labels: Sequence[Sequence[str] | None] | None = None,
+    ) -> None:
+        if not pattern or not isinstance(pattern, str):
+            raise ValueError("pattern must be a non-empty string such as 'SLSLSL'")
+        self.pattern = pattern
+        self.n_levels = int(n_levels)
+        if self.n_levels < 2:
+            raise ValueError("n_levels must be at least 2")
+        sizes = tuple(int(s) for s in (input_sizes or (self.n_levels, self.n_levels)))
+        if not sizes or min(sizes) < 1:
+            raise ValueError("input_sizes must be a non-empty sequence of positive ints")
+        self.input_sizes = sizes
+        self.type_predicates_enabled = bool(type_predicates)
+        self.neuron_predicates_enabled = bool(neuron_predicates)
+        self.output_symbols_spec = output_symbols
+        self.input_labels = None if input_labels is None else tuple(input_labels)
+        if self.input_labels is not None and len(self.input_labels) != len(sizes):
+            raise ValueError("input_labels needs one entry (or None) per input")
+
+        self.module_types: tuple[str, ...] = tuple(dict.fromkeys(pattern))
+        self.neuron_types: tuple[str, ...] = tuple(pattern)
+        self.type_codes = np.array([self.module_types.index(t) for t in pattern], dtype=np.int16)
+        per_type = self._symbols_per_type(output_symbols)
+        # qualify symbols spelled alike in different types, so that they stay distinct
+        count: dict[str, set[str]] = {}
+        for t, syms in per_type.items():
+            for s in syms:
+                count.setdefault(s, set()).add(t)
+        shared = output_symbols == "shared"
+        self.type_symbols: dict[str, tuple[str, ...]] = {
+            t: tuple(s if (shared or len(count[s]) == 1) else f"{s}_{t}" for s in syms)
+            for t, syms in per_type.items()
+        }
+        symbols: list[str] = []
+        for t in self.module_types:
+            for s in self.type_symbols[t]:
+                if s not in symbols:
+                    symbols.append(s)
+        self.symbols: tuple[str, ...] = tuple(symbols)
+        self.symbol_index = {s: k for k, s in enumerate(self.symbols)}
+        self.symbol_table = np.array(
+            [[self.symbol_index[s] for s in self.type_symbols[t]] for t in pattern],
+            dtype=np.int16,
+        )
+
+        self.output_predicates = tuple(OutputPredicate(s) for s in self.symbols)
+        self.input_predicates = tuple(
+            InputPredicate(k + 1, v, self._label(k, v))
+            for k, size in enumerate(sizes)
+            for v in range(size)
+        )
+        self.neuron_predicates = (
+            tuple(NeuronPredicate(j + 1) for j in range(self.n_neurons))
+            if self.neuron_predicates_enabled
+            else ()
+        )
+        self.type_predicates = (
+            tuple(TypePredicate(t) for t in self.module_types)
+            if self.type_predicates_enabled
+            else ()
+        )
+
+    # ------------------------------------------------------------------ construction
+    def _symbols_per_type(self, spec) -> dict[str, tuple[str, ...]]:
+        if spec == "typed":
+            return {t: default_symbols(t, self.n_levels) for t in self.module_types}
+        if spec == "shared":
+            syms = tuple(f"y{k}" for k in range(self.n_levels))
+            return {t: syms for t in self.module_types}
+        if isinstance(spec, Mapping):
+            out = {}
+            for t in self.module_types:
+                if t not in spec:
+                    raise ValueError(f"output_symbols has no entry for module type {t!r}")
+                syms = tuple(str(s) for s in spec[t])
+                if len(syms) != self.n_levels or len(set(syms)) != len(syms):
+                    raise ValueError(
+                        f"output_symbols[{t!r}] needs {self.n_levels} distinct symbols"
+                    )
+                out[t] = syms
+            return out
+        raise ValueError("output_symbols must be 'typed', 'shared' or a mapping")
+
+    def _label(self, k: int, v: int) -> str | None:
+        if self.input_labels is None or self.input_labels[k] is None:
+            return None
+        return str(self.input_labels[k][v])
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def n_neurons(self) -> int:
+        return len(self.pattern)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_sizes)
+
+    @property
+    def n_input_combos(self) -> int:
+        return math.prod(self.input_sizes)
+
+    @property
+    def refinement_predicates(self) -> tuple[Predicate, ...]:
+        """Predicates that may be added to a premise, in search order (P, type, X)."""
+        return (*self.type_predicates, *self.neuron_predicates, *self.input_predicates)
+
+    def symbol(self, neuron: int, level: int) -> str:
+        """Output symbol of 0-based ``neuron`` at ``level``."""
+        return self.symbols[self.symbol_table[neuron, level]]
+
+    def level_of(self, neuron: int, symbol: str) -> int | None:
+        """Level at which 0-based ``neuron`` sends ``symbol`` (None: not its symbol)."""
+        k = self.symbol_index.get(symbol)
+        if k is None:
+            return None
+        hits = np.flatnonzero(self.symbol_table[neuron] == k)
+        return int(hits[0]) if hits.size else None
+
+    # ------------------------------------------------------------------ evaluation
+    def mask(
+        self,
+        pred: Predicate,
+        neuron: np.ndarray,
+        inputs: np.ndarray,
+        symbol_ids: np.ndarray,
+    ) -> np.ndarray:
+        """Vectorized truth value of ``pred`` over records (neuron, inputs, output symbol)."""
+        if isinstance(pred, InputPredicate):
+            return inputs[:, pred.k - 1] == pred.value
+        if isinstance(pred, OutputPredicate):
+            return symbol_ids == self.symbol_index.get(pred.symbol, -1)
+        if isinstance(pred, NeuronPredicate):
+            return neuron == pred.j - 1
+        if isinstance(pred, TypePredicate):
+            if pred.module_type not in self.module_types:
+                return np.zeros(len(neuron), dtype=bool)
+            return self.type_codes[neuron] == self.module_types.index(pred.module_type)
+        raise TypeError(f"not a predicate: {pred!r}")
+
+    def holds(self, pred: Predicate, neuron: int, inputs: Sequence[int], level: int) -> bool:
+        """Truth value of ``pred`` for one record (0-based neuron)."""
+        if isinstance(pred, InputPredicate):
+            return int(inputs[pred.k - 1]) == pred.value
+        if isinstance(pred, OutputPredicate):
+            return self.symbol(neuron, level) == pred.symbol
+        if isinstance(pred, NeuronPredicate):
+            return neuron == pred.j - 1
+        if isinstance(pred, TypePredicate):
+            return self.neuron_types[neuron] == pred.module_type
+        raise TypeError(f"not a predicate: {pred!r}")
+
+    # ------------------------------------------------------------------ io / display
+    def to_dict(self) -> dict[str, Any]:
+        spec = self.output_symbols_spec
+        return {
+            "pattern": self.pattern,
+            "n_levels": self.n_levels,
+            "input_sizes": list(self.input_sizes),
+            "output_symbols": spec
+            if isinstance(spec, str)
+            else {k: list(v) for k, v in spec.items()},
+            "type_predicates": self.type_predicates_enabled,
+            "neuron_predicates": self.neuron_predicates_enabled,
+            "input_labels": None
+            if self.input_labels is None
+            else [None if x is None else list(x) for x in self.input_labels],
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Vocabulary:
+        return cls(
+            pattern=d["pattern"],
+            n_levels=d["n_levels"],
+            input_sizes=d["input_sizes"],
+            output_symbols=d["output_symbols"],
+            type_predicates=d.get("type_predicates", False),
+            neuron_predicates=d.get("neuron_predicates", True),
+            input_labels=d.get("input_labels"),
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Vocabulary) and self.to_dict() == other.to_dict()
+
+    def __hash__(self) -> int:
+        return hash((self.pattern, self.n_levels, self.input_sizes))
+
+    def __repr__(self) -> str:
+        return (
+            f"Vocabulary(pattern={self.pattern!r}, n_levels={self.n_levels}, "
+            f"input_sizes={self.input_sizes}, output_symbols={self.output_symbols_spec!r}, "
+            f"type_predicates={self.type_predicates_enabled})"
+        )
+
+    def describe(self) -> str:
+        """The predicate sets in the paper's notation."""
+        lines = [repr(self)]
+        lines.append("X: " + ", ".join(str(p) for p in self.input_predicates))
+        lines.append("Y: " + ", ".join(str(p) for p in self.output_predicates))
+        for t in self.module_types:
+            lines.append(f"   type {t} outputs by level: " + ", ".join(self.type_symbols[t]))
+        if self.neuron_predicates:
+            lines.append("P: " + ", ".join(str(p) for p in self.neuron_predicates))
+        if self.type_predicates:
+            lines.append("types: " + ", ".join(str(p) for p in self.type_predicates))
+        return "\n".join(lines)

@@ -1,0 +1,347 @@
+"""Rules ``∀i (P(i), X_1(i)..X_m(i), Y(i) → r)`` and the specialization tree (rule base).
+
+A rule's *premise* is a set of predicates (input, neuron, type); its *conclusion* is an
+output predicate ``output(i) = y``; ``r`` (the *estimate*) is the mean reward of all
+rewarded records where premise and conclusion hold. A rule without a neuron predicate is
+*general* (its statistics pool all neurons that have the output symbol); with ``i = j`` it
+is *specific* to module j. The roots of the tree are the most general rules ``∀i (Y(i) → r)``
+(no premise); every other rule in a :class:`RuleSet` was accepted by the SPI search and
+links to the parent it refined.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from .formats import FormatError, read_json, write_json
+from .predicates import (
+    InputPredicate,
+    NeuronPredicate,
+    OutputPredicate,
+    Predicate,
+    TypePredicate,
+    Vocabulary,
+    predicate_from_dict,
+)
+
+__all__ = ["Rule", "RuleSet"]
+
+_KIND = "multiped-lite.rules"
+_VERSION = 1
+
+
+def _canonical(premise: Iterable[Predicate]) -> tuple[Predicate, ...]:
+    return tuple(sorted(set(premise), key=lambda p: p.sort_key()))
+
+
+@dataclass(eq=False)
+class Rule:
+    """One rule of the rule base with its statistics.
+
+    ``n_records``: support in records; ``support``: effective number of independent reward
+    units (cycles) behind the estimate; ``p_value``: of the one-sided test that accepted the
+    refinement against its parent (None for roots); ``parent``: id of that parent.
+    """
+
+    premise: tuple[Predicate, ...]
+    conclusion: OutputPredicate
+    estimate: float
+    n_records: int
+    support: float
+    p_value: float | None = None
+    parent: int | None = None
+    id: int = -1
+    maximal: bool = False
+    children: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.premise = _canonical(self.premise)
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def is_root(self) -> bool:
+        return not self.premise
+
+    @property
+    def depth(self) -> int:
+        return len(self.premise)
+
+    @property
+    def specificity(self) -> int:
+        """Order used by "most specific first": premise size, ``i=j`` counting one more
+        than ``type(i)=T`` (which it replaces in the type -> module hierarchy)."""
+        return len(self.premise) + (self.module is not None)
+
+    @property
+    def module(self) -> int | None:
+        """Module j (1-based) of a specific rule, None for general rules."""
+        for p in self.premise:
+            if isinstance(p, NeuronPredicate):
+                return p.j
+        return None
+
+    @property
+    def module_type(self) -> str | None:
+        for p in self.premise:
+            if isinstance(p, TypePredicate):
+                return p.module_type
+        return None
+
+    @property
+    def is_general(self) -> bool:
+        return self.module is None
+
+    @property
+    def scope(self) -> str:
+        """``"general"``, ``"type T"`` or ``"module j"``."""
+        if self.module is not None:
+            return f"module {self.module}"
+        if self.module_type is not None:
+            return f"type {self.module_type}"
+        return "general"
+
+    @property
+    def key(self) -> tuple:
+        """Identity of the rule's formula (premise set and conclusion)."""
+        return (frozenset(self.premise), self.conclusion)
+
+    def input_conditions(self) -> dict[int, int]:
+        """Input number (1-based) -> required value."""
+        return {p.k: p.value for p in self.premise if isinstance(p, InputPredicate)}
+
+    def applies(self, vocabulary: Vocabulary, neuron: int, inputs: Sequence[int]) -> bool:
+        """Premise holds for 0-based ``neuron`` with ``inputs`` and it has the conclusion."""
+        if vocabulary.level_of(neuron, self.conclusion.symbol) is None:
+            return False
+        return all(vocabulary.holds(p, neuron, inputs, 0) for p in self.premise)
+
+    # ------------------------------------------------------------------ display
+    @property
+    def formula(self) -> str:
+        """The rule in the paper's notation, e.g. ``∀i (i=3, input_1(i)=2, output(i)=back → r)``."""
+        parts = [str(p) for p in self.premise] + [str(self.conclusion)]
+        return f"∀i ({', '.join(parts)} → r)"
+
+    def __str__(self) -> str:
+        return self.formula[:-2] + f"r={self.estimate:.4g})"
+
+    def __repr__(self) -> str:
+        p = "root" if self.p_value is None else f"p={self.p_value:.3g}"
+        par = "" if self.parent is None else f", parent #{self.parent}"
+        return (
+            f"Rule #{self.id}: {self} [{self.scope}, {self.n_records} records, "
+            f"support {self.support:.1f}, {p}{par}]"
+        )
+
+    def explain(self) -> str:
+        """A few sentences on what the rule says and why it was kept."""
+        who = "every module that has this output" if self.is_general else f"module {self.module}"
+        if self.module_type is not None:
+            who = f"the modules of type {self.module_type}"
+        cond = ", ".join(str(p) for p in self.premise if not isinstance(p, NeuronPredicate))
+        cond = f"when {cond}" if cond else "whatever its inputs"
+        text = (
+            f"Rule #{self.id} ({self.scope}): for {who}, {cond}, sending "
+            f"{self.conclusion} earned a mean reward r={self.estimate:.4g} "
+            f"over {self.n_records} records ({self.support:.1f} independent cycles)."
+        )
+        if self.is_root:
+            text += " It is a root: the most general rule for this output."
+        else:
+            text += (
+                f" It refines rule #{self.parent} and was accepted because its estimate is "
+                f"higher with a one-sided p={self.p_value:.3g}, and no sub-rule is as good."
+            )
+        if self.maximal:
+            text += " It is maximally specific (no accepted refinement)."
+        return text
+
+    # ------------------------------------------------------------------ records
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "formula": self.formula,
+            "premise": [p.to_dict() for p in self.premise],
+            "conclusion": self.conclusion.to_dict(),
+            "estimate": float(self.estimate),
+            "n_records": int(self.n_records),
+            "support": float(self.support),
+            "p_value": None if self.p_value is None else float(self.p_value),
+            "parent": self.parent,
+            "scope": self.scope,
+            "maximal": self.maximal,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Rule:
+        concl = predicate_from_dict(d["conclusion"])
+        if not isinstance(concl, OutputPredicate):
+            raise ValueError("a rule's conclusion must be an output predicate")
+        return cls(
+            premise=tuple(predicate_from_dict(p) for p in d["premise"]),
+            conclusion=concl,
+            estimate=float(d["estimate"]),
+            n_records=int(d["n_records"]),
+            support=float(d["support"]),
+            p_value=None if d["p_value"] is None else float(d["p_value"]),
+            parent=d["parent"],
+            id=int(d["id"]),
+            maximal=bool(d.get("maximal", False)),
+        )
+
+    def same_as(self, other: Rule) -> bool:
+        """Exact equality of formula, statistics and links."""
+        return self.to_dict() == other.to_dict()
+
+
+class RuleSet:
+    """The rule base: roots and accepted rules with parent links (the specialization tree).
+
+    Indexing by rule id; iteration in id order (roots first, then by depth).
+    """
+
+    def __init__(
+        self,
+        rules: Iterable[Rule] = (),
+        vocabulary: Vocabulary | None = None,
+        meta: dict[str, Any] | None = None,
+    ) -> None:
+        self.rules: list[Rule] = list(rules)
+        self.vocabulary = vocabulary
+        self.meta = dict(meta or {})
+        for k, r in enumerate(self.rules):
+            if r.id != k:
+                raise ValueError(f"rule ids must be 0..n-1 in order (rule {k} has id {r.id})")
+        for r in self.rules:
+            r.children = []
+        for r in self.rules:
+            if r.parent is not None:
+                if not 0 <= r.parent < r.id:
+                    raise ValueError(f"rule #{r.id} has invalid parent {r.parent}")
+                self.rules[r.parent].children.append(r.id)
+        self._by_key = {r.key: r for r in self.rules}
+
+    def __len__(self) -> int:
+        return len(self.rules)
+
+    def __iter__(self) -> Iterator[Rule]:
+        return iter(self.rules)
+
+    def __getitem__(self, k: int) -> Rule:
+        return self.rules[k]
+
+    def roots(self) -> list[Rule]:
+        return [r for r in self.rules if r.is_root]
+
+    def accepted(self) -> list[Rule]:
+        """Rules accepted by SPI (everything but the roots)."""
+        return [r for r in self.rules if not r.is_root]
+
+    def leaves(self) -> list[Rule]:
+        """Maximally specific accepted rules."""
+        return [r for r in self.rules if r.maximal]
+
+    def general(self) -> list[Rule]:
+        return [r for r in self.accepted() if r.is_general]
+
+    def specific(self) -> list[Rule]:
+        return [r for r in self.accepted() if not r.is_general]
+
+    def find(self, premise: Iterable[Predicate], conclusion: OutputPredicate | str) -> Rule | None:
+        """The rule with exactly this premise and conclusion, if present."""
+        if isinstance(conclusion, str):
+            conclusion = OutputPredicate(conclusion)
+        return self._by_key.get((frozenset(premise), conclusion))
+
+    def ancestors(self, rule: Rule) -> list[Rule]:
+        out = []
+        while rule.parent is not None:
+            rule = self.rules[rule.parent]
+            out.append(rule)
+        return out
+
+    # ------------------------------------------------------------------ display
+    def __repr__(self) -> str:
+        acc = self.accepted()
+        n_spec = sum(not r.is_general for r in acc)
+        return (
+            f"RuleSet({len(self.roots())} roots, {len(acc)} accepted rules "
+            f"({len(acc) - n_spec} general, {n_spec} specific), {len(self.leaves())} maximal)"
+        )
+
+    def tree(self, show_roots_without_children: bool = False) -> str:
+        """The specialization tree, one rule per line, children indented under parents."""
+        lines = [repr(self)]
+
+        def walk(r: Rule, depth: int) -> None:
+            p = "" if r.p_value is None else f"  p={r.p_value:.2g}"
+            mark = " *" if r.maximal else ""
+            lines.append(
+                f"{'  ' * depth}#{r.id} {r}  [{r.scope}, n={r.n_records}, "
+                f"support={r.support:.1f}{p}]{mark}"
+            )
+            for c in r.children:
+                walk(self.rules[c], depth + 1)
+
+        for r in self.roots():
+            if r.children or show_roots_without_children:
+                walk(r, 0)
+        lines.append("(* = maximally specific)")
+        return "\n".join(lines)
+
+    __str__ = tree
+
+    # ------------------------------------------------------------------ records / io
+    def to_records(self) -> list[dict[str, Any]]:
+        """Plain records (one dict per rule), e.g. for ``pandas.DataFrame``."""
+        return [r.to_dict() for r in self.rules]
+
+    def to_json(self, **kwargs: Any) -> str:
+        return json.dumps(self._payload(), ensure_ascii=False, allow_nan=False, **kwargs)
+
+    def _payload(self) -> dict[str, Any]:
+        return {
+            "format": _KIND,
+            "version": _VERSION,
+            "vocabulary": None if self.vocabulary is None else self.vocabulary.to_dict(),
+            "meta": self.meta,
+            "rules": self.to_records(),
+        }
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Save as versioned JSON."""
+        p = self._payload()
+        write_json(
+            path, _KIND, _VERSION, {k: v for k, v in p.items() if k not in ("format", "version")}
+        )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> RuleSet:
+        """Load a file written by :meth:`save`; :class:`FormatError` if corrupt or foreign."""
+        return cls.from_dict(read_json(path, _KIND, _VERSION), source=str(path))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The whole rule base as one JSON-able document (what :meth:`save` writes)."""
+        return self._payload()
+
+    @classmethod
+    def from_dict(cls, doc: dict[str, Any], source: str = "rules") -> RuleSet:
+        """Inverse of :meth:`to_dict`; :class:`FormatError` if corrupt."""
+        try:
+            vocab = None if doc["vocabulary"] is None else Vocabulary.from_dict(doc["vocabulary"])
+            rules = [Rule.from_dict(d) for d in doc["rules"]]
+            return cls(rules, vocab, doc.get("meta"))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise FormatError(f"{source}: corrupt rules file ({exc!r})") from exc
+
+    def same_as(self, other: RuleSet) -> bool:
+        """Exact equality of all rules, links and the vocabulary."""
+        return (
+            len(self) == len(other)
+            and all(a.same_as(b) for a, b in zip(self.rules, other.rules, strict=True))
+            and self.vocabulary == other.vocabulary
+        )

@@ -1,0 +1,548 @@
+"""Semantic probabilistic inference (SPI): directed search of rules over the experience.
+
+Start from the most general rules ``∀i (output(i)=y → r)``, one per output symbol; refine
+an accepted rule R by adding one predicate (input, neuron or, optionally, type) to its
+premise. A refinement R' is *accepted* when
+
+1. it has enough support (effective number of independent cycles >= ``min_support``),
+2. its estimate (mean reward) is strictly higher than its parent's (by more than
+   ``min_gain``),
+3. a one-sided test of the rewards covered by R' against those covered by R but not R'
+   gives p < ``alpha`` (cycle-level evidence, see :mod:`.significance`),
+4. no sub-rule (one premise predicate dropped; with type predicates also ``i=j`` replaced
+   by ``type(i)=type(j)``) has an estimate as high: every predicate must matter.
+
+With type predicates (an extension) the scopes form a hierarchy: a neuron predicate
+``i=j`` only specializes a rule with ``type(i)=type(j)`` (replacing it), so module rules
+sit below type rules, which sit below general rules.
+
+The parent is the accepted sub-rule with the highest estimate (the hardest comparison).
+Accepted rules are refined further; rules without accepted refinements are maximally
+specific. The result (``rules_``) is a :class:`~.rules.RuleSet` in a deterministic order.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy import stats
+
+from .experience import Experience
+from .predicates import (
+    InputPredicate,
+    NeuronPredicate,
+    OutputPredicate,
+    Predicate,
+    TypePredicate,
+    Vocabulary,
+)
+from .rules import Rule, RuleSet
+from .significance import TESTS, compare_groups, mask_product
+
+__all__ = ["EvidenceTable", "SPISearch"]
+
+EVIDENCE = ("cycle", "record")
+
+
+class EvidenceTable:
+    """Sufficient statistics of an experience: cells, per-cell sums, per-cycle Gram matrices.
+
+    A *cell* is a distinct (neuron, inputs, output level) combination; every predicate is a
+    0/1 mask over cells, so any rule's statistics are a few matrix products.
+    """
+
+    def __init__(
+        self,
+        vocabulary: Vocabulary,
+        experience: Experience,
+        test: str = "mannwhitney",
+        evidence: str = "cycle",
+        binarize_at: float | None = None,
+    ) -> None:
+        if test not in TESTS:
+            raise ValueError(f"test must be one of {TESTS}, got {test!r}")
+        if evidence not in EVIDENCE:
+            raise ValueError(f"evidence must be one of {EVIDENCE}, got {evidence!r}")
+        voc = vocabulary
+        if experience.n_inputs != voc.n_inputs:
+            raise ValueError(
+                f"experience has {experience.n_inputs} inputs, vocabulary {voc.n_inputs}"
+            )
+        cols = experience.columns(rewarded_only=True)
+        neuron = cols["neuron"].astype(np.int64)
+        inputs = cols["inputs"].astype(np.int64)
+        level = cols["output"].astype(np.int64)
+        r = cols["reward"]
+        cycle = cols["cycle"]
+        n = len(r)
+        self.n_records = n
+        if n:
+            if neuron.min() < 0 or neuron.max() >= voc.n_neurons:
+                raise ValueError("experience has neuron indices outside the vocabulary")
+            if level.min() < 0 or level.max() >= voc.n_levels:
+                raise ValueError("experience has output levels outside 0..n_levels-1")
+            sizes = np.array(voc.input_sizes)
+            if inputs.min() < 0 or np.any(inputs.max(axis=0) >= sizes):
+                raise ValueError(f"experience has inputs outside the ranges {voc.input_sizes}")
+        # cell key = ((neuron * s1 + x1) * s2 + x2 ...) * L + level
+        key = neuron.copy()
+        for k, s in enumerate(voc.input_sizes):
+            key = key * s + inputs[:, k]
+        key = key * voc.n_levels + level
+        space = voc.n_neurons * voc.n_input_combos * voc.n_levels
+        if space <= 4 * n + (1 << 20):
+            present = np.bincount(key, minlength=space) > 0
+            cells = np.flatnonzero(present)
+            remap = np.full(space, -1, np.int64)
+            remap[cells] = np.arange(len(cells))
+            inv = remap[key]
+        else:
+            cells, inv = np.unique(key, return_inverse=True)
+        m = len(cells)
+        self.n_cells = m
+        rest = cells.copy()
+        self.cell_level = rest % voc.n_levels
+        rest //= voc.n_levels
+        cell_inputs = np.zeros((m, voc.n_inputs), np.int64)
+        for k in range(voc.n_inputs - 1, -1, -1):
+            s = voc.input_sizes[k]
+            cell_inputs[:, k] = rest % s
+            rest //= s
+        self.cell_inputs = cell_inputs
+        self.cell_neuron = rest
+        self.cell_symbol = (
+            voc.symbol_table[self.cell_neuron, self.cell_level] if m else np.zeros(0, np.int64)
+        )
+
+        # test values
+        if test == "welch":
+            v = r.astype(float)
+        elif test == "mannwhitney":
+            v = stats.rankdata(r) / max(n, 1) if n else r.astype(float)
+        else:
+            thr = float(np.median(r)) if (binarize_at is None and n) else binarize_at
+            self.threshold = thr
+            v = (r > thr).astype(float) if n else r.astype(float)
+        self.shift = float(v.mean()) if n else 0.0
+        vc = v - self.shift
+        self.cnt = np.bincount(inv, minlength=m).astype(float)
+        self.sum_r = np.bincount(inv, weights=r, minlength=m)
+        self.sum_v = np.bincount(inv, weights=vc, minlength=m)
+        if evidence == "cycle" and n:
+            if np.all(np.diff(cycle) >= 0):
+                # cycles are assigned in order: dense ids by run starts (no sort)
+                cyc = np.cumsum(np.r_[0, np.diff(cycle) != 0])
+                C = int(cyc[-1]) + 1
+            else:
+                _, cyc = np.unique(cycle, return_inverse=True)
+                C = int(cyc.max()) + 1
+            self.n_cycles = C
+            sizes = np.bincount(cyc, minlength=C)
+            if int(np.sum(sizes.astype(np.int64) ** 2)) <= 120_000:  # measured crossover
+                self._pair_gram(inv, cyc, vc, m, sizes)
+            else:
+                self._sparse_gram(inv, cyc, vc, m, C)
+        else:
+            self.n_cycles = n if evidence == "record" else 0
+            self.G_nn = np.diag(self.cnt)
+            self.G_vn = np.diag(self.sum_v)
+            self.G_vv = np.diag(np.bincount(inv, weights=vc**2, minlength=m))
+        self.vocabulary = voc
+        self.test = test
+        self._pred_masks: dict[Predicate, np.ndarray] = {}
+
+    def _pair_gram(self, inv, cyc, vc, m, sizes) -> None:
+        """Gram matrices by enumerating the record pairs of every cycle (small data)."""
+        order = np.argsort(cyc, kind="stable")
+        inv, cyc, vc = inv[order], cyc[order], vc[order]
+        starts = np.cumsum(sizes) - sizes
+        lens = sizes[cyc]  # per record: size of its cycle
+        i = np.repeat(np.arange(len(inv)), lens)
+        block = np.repeat(np.cumsum(lens) - lens, lens)
+        j = starts[cyc[i]] + (np.arange(len(i)) - block)
+        key = inv[i] * m + inv[j]
+        mm = m * m
+        self.G_nn = np.bincount(key, minlength=mm).reshape(m, m).astype(float)
+        self.G_vn = np.bincount(key, weights=vc[i], minlength=mm).reshape(m, m)
+        self.G_vv = np.bincount(key, weights=vc[i] * vc[j], minlength=mm).reshape(m, m)
+
+    def _sparse_gram(self, inv, cyc, vc, m, C) -> None:
+        """Gram matrices over cycles via sparse products (no multithreaded BLAS)."""
+        n = len(inv)
+        Mn = sp.csr_matrix((np.ones(n), (inv, cyc)), shape=(m, C))
+        Mv = sp.csr_matrix((vc, (inv, cyc)), shape=(m, C))
+        MnT = Mn.T.tocsc()
+        self.G_nn = (Mn @ MnT).toarray()
+        self.G_vn = (Mv @ MnT).toarray()
+        self.G_vv = (Mv @ Mv.T.tocsc()).toarray()
+
+    def predicate_mask(self, pred: Predicate) -> np.ndarray:
+        """Boolean mask over cells where ``pred`` holds."""
+        m = self._pred_masks.get(pred)
+        if m is None:
+            m = self.vocabulary.mask(pred, self.cell_neuron, self.cell_inputs, self.cell_symbol)
+            self._pred_masks[pred] = m
+        return m
+
+    def mask(self, premise, conclusion: OutputPredicate) -> np.ndarray:
+        """Cell mask of a rule (premise and conclusion hold)."""
+        m = self.predicate_mask(conclusion).copy()
+        for p in premise:
+            m &= self.predicate_mask(p)
+        return m
+
+    def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(records, mean reward) of each row of a (k x cells) 0/1 mask matrix."""
+        n = masks @ self.cnt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return n, (masks @ self.sum_r) / n
+
+    def block(self, idx: np.ndarray) -> dict[str, np.ndarray]:
+        """Per-cell sums and Gram matrices restricted to the cells ``idx``."""
+        ix = np.ix_(idx, idx)
+        return {
+            "cnt": self.cnt[idx],
+            "sum_v": self.sum_v[idx],
+            "G_nn": self.G_nn[ix],
+            "G_vn": self.G_vn[ix],
+            "G_vv": self.G_vv[ix],
+        }
+
+    def support(self, masks: np.ndarray, block: dict | None = None) -> np.ndarray:
+        """Effective number of independent cycles, N^2 / Σ_c n_c^2, of each row
+        (``masks`` over all cells, or over the cells of ``block``)."""
+        cnt = self.cnt if block is None else block["cnt"]
+        G = self.G_nn if block is None else block["G_nn"]
+        n = masks @ cnt
+        q = np.einsum("ij,ij->i", mask_product(masks, G), masks)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(q > 0, n**2 / q, 0.0)
+
+
+@dataclass
+class _Node:
+    premise: tuple
+    conclusion: OutputPredicate
+    n: float
+    est: float
+    support: float
+    p: float | None
+    parent_key: tuple | None
+    level: int
+
+
+def _key(premise, conclusion) -> tuple:
+    return (frozenset(premise), conclusion)
+
+
+def _sorted(premise) -> tuple:
+    return tuple(sorted(premise, key=lambda p: p.sort_key()))
+
+
+class SPISearch:
+    """Semantic probabilistic inference over an :class:`~.experience.Experience`.
+
+    Parameters
+    ----------
+    vocabulary : the predicates (module pattern, levels, inputs, symbols).
+    test : ``"mannwhitney"`` (default), ``"welch"`` or ``"fisher"`` (on binarized rewards).
+    alpha : significance level of the one-sided refinement test.
+    min_support : minimum effective number of independent cycles covered by a refinement.
+    evidence : ``"cycle"`` (default; records of a cycle share one reward and count as one
+        unit) or ``"record"`` (naive: every record independent; for comparison only).
+    min_gain : a refinement must beat its parent's estimate by more than this.
+    max_depth : maximum number of premise predicates (None: no limit).
+    binarize_at : reward threshold of the Fisher test (default: median reward).
+
+    Attributes after :meth:`fit`: ``rules_`` (RuleSet), ``n_candidates_`` (refinements with
+    enough support), ``n_tests_`` (significance tests run), ``fit_seconds_``.
+    """
+
+    def __init__(
+        self,
+        vocabulary: Vocabulary,
+        *,
+        test: str = "mannwhitney",
+        alpha: float = 0.05,
+        min_support: float = 4,
+        evidence: str = "cycle",
+        min_gain: float = 0.0,
+        max_depth: int | None = None,
+        binarize_at: float | None = None,
+    ) -> None:
+        self.vocabulary = vocabulary
+        self.test = test
+        self.alpha = alpha
+        self.min_support = min_support
+        self.evidence = evidence
+        self.min_gain = min_gain
+        self.max_depth = max_depth
+        self.binarize_at = binarize_at
+
+    def get_params(self) -> dict:
+        return {
+            "test": self.test,
+            "alpha": self.alpha,
+            "min_support": self.min_support,
+            "evidence": self.evidence,
+            "min_gain": self.min_gain,
+            "max_depth": self.max_depth,
+            "binarize_at": self.binarize_at,
+        }
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"SPISearch({args})"
+
+    def summary(self) -> str:
+        """What the last :meth:`fit` did, in a few lines."""
+        if not hasattr(self, "rules_"):
+            return f"{self!r}: not fitted yet"
+        ev, rules = self.evidence_, self.rules_
+        unit = "cycles" if self.evidence == "cycle" else "records (naive)"
+        return "\n".join(
+            [
+                repr(self),
+                f"experience: {ev.n_records} rewarded records, {ev.n_cycles} {unit}, "
+                f"{ev.n_cells} distinct (neuron, inputs, output) cells",
+                f"refinements with enough support: {self.n_candidates_}, significance tests: "
+                f"{self.n_tests_}, accepted: {len(rules.accepted())} "
+                f"(under pure noise about alpha x candidates = "
+                f"{self.alpha * self.n_candidates_:.1f} would be accepted by chance)",
+                f"search time: {self.fit_seconds_ * 1e3:.1f} ms",
+                repr(rules),
+            ]
+        )
+
+    # ------------------------------------------------------------------ search
+    def _refinements(self, premise: tuple, conclusion: OutputPredicate) -> list[tuple]:
+        voc = self.vocabulary
+        have_inputs = {p.k for p in premise if isinstance(p, InputPredicate)}
+        neuron = next((p for p in premise if isinstance(p, NeuronPredicate)), None)
+        mtype = next((p for p in premise if isinstance(p, TypePredicate)), None)
+        owners = {t for t in voc.module_types if conclusion.symbol in voc.type_symbols[t]}
+        out = []
+        for p in voc.refinement_predicates:
+            if isinstance(p, InputPredicate):
+                if p.k in have_inputs:
+                    continue
+                out.append((*premise, p))
+            elif isinstance(p, NeuronPredicate):
+                if neuron is not None:
+                    continue
+                t = voc.neuron_types[p.j - 1]
+                if t not in owners:
+                    continue
+                if mtype is not None:
+                    if mtype.module_type != t:
+                        continue
+                    out.append((*[q for q in premise if q != mtype], p))  # type -> module
+                elif not voc.type_predicates_enabled:
+                    out.append((*premise, p))
+                # with type predicates, modules are reached through their type only:
+                # general -> type(i)=T -> i=j
+            elif isinstance(p, TypePredicate):
+                if neuron is not None or mtype is not None or p.module_type not in owners:
+                    continue
+                out.append((*premise, p))
+        return out
+
+    def _generalizations(self, premise: tuple) -> list[tuple]:
+        out = [tuple(q for q in premise if q != p) for p in premise]
+        if self.vocabulary.type_predicates_enabled:
+            for p in premise:
+                if isinstance(p, NeuronPredicate):
+                    t = TypePredicate(self.vocabulary.neuron_types[p.j - 1])
+                    out.append(tuple(t if q == p else q for q in premise))
+        return out
+
+    def fit(self, experience: Experience) -> SPISearch:
+        """Search the rules of ``experience``; the result is in ``rules_``. Returns self."""
+        if self.test not in TESTS:
+            raise ValueError(f"test must be one of {TESTS}, got {self.test!r}")
+        if not 0 < self.alpha < 1:
+            raise ValueError("alpha must be in (0, 1)")
+        t0 = time.perf_counter()
+        voc = self.vocabulary
+        ev = EvidenceTable(voc, experience, self.test, self.evidence, self.binarize_at)
+        self.evidence_ = ev
+        sym_order = {p: k for k, p in enumerate(voc.output_predicates)}
+
+        order_cache: dict[tuple, tuple] = {}
+        mask_cache: dict[tuple, np.ndarray] = {}
+
+        def order(premise, conclusion):
+            k = (premise, conclusion)
+            o = order_cache.get(k)
+            if o is None:
+                o = (sym_order[conclusion], tuple(sorted(p.sort_key() for p in premise)))
+                order_cache[k] = o
+            return o
+
+        def kmask(k: tuple) -> np.ndarray:
+            m = mask_cache.get(k)
+            if m is None:
+                m = ev.mask(k[0], k[1]).astype(float)
+                mask_cache[k] = m
+            return m
+
+        est_cache: dict[tuple, tuple[float, float]] = {}
+
+        def estimates(keys: list[tuple]) -> None:
+            todo = [k for k in dict.fromkeys(keys) if k not in est_cache]
+            if not todo:
+                return
+            M = np.array([kmask(k) for k in todo])
+            n, e = ev.estimate(M)
+            for k, nk, ek in zip(todo, n, e, strict=True):
+                est_cache[k] = (float(nk), float(ek))
+
+        accepted: dict[tuple, _Node] = {}
+        roots: list[_Node] = []
+        if ev.n_records:
+            M = np.array([ev.mask((), y) for y in voc.output_predicates], dtype=float)
+            n, e = ev.estimate(M)
+            s = ev.support(M)
+            for y, nk, ek, sk in zip(voc.output_predicates, n, e, s, strict=True):
+                if nk > 0:
+                    node = _Node((), y, float(nk), float(ek), float(sk), None, None, 0)
+                    roots.append(node)
+                    accepted[_key((), y)] = node
+                    est_cache[_key((), y)] = (float(nk), float(ek))
+        tested: set[tuple] = set()
+        n_candidates = n_tests = 0
+        frontier = list(roots)
+        level = 0
+        while frontier:
+            level += 1
+            cands: dict[tuple, tuple] = {}
+            for node in frontier:
+                if self.max_depth is not None and len(node.premise) >= self.max_depth:
+                    continue
+                for prem in self._refinements(node.premise, node.conclusion):
+                    k = _key(prem, node.conclusion)
+                    if k not in tested and k not in cands:
+                        cands[k] = (_sorted(prem), node.conclusion)
+            if not cands:
+                break
+            items = sorted(cands.items(), key=lambda kv: order(*kv[1]))
+            tested.update(cands)
+            keys = [k for k, _ in items]
+            gens = {k: [_key(g, k[1]) for g in self._generalizations(tuple(k[0]))] for k in keys}
+            estimates(keys + [g for k in keys for g in gens[k]])
+            # parent: accepted generalization with the highest estimate
+            rows, parents, screened = [], [], []
+            for idx, k in enumerate(keys):
+                n_k, e_k = est_cache[k]
+                if n_k <= 0:
+                    continue
+                acc = [g for g in gens[k] if g in accepted]
+                if not acc:
+                    continue
+                par = min(acc, key=lambda g: (-accepted[g].est, order(*g)))
+                if est_cache[par][0] - n_k <= 0:
+                    continue  # same coverage as the parent: nothing to compare
+                rows.append(idx)
+                parents.append(par)
+                screened.append(
+                    e_k > accepted[par].est + self.min_gain
+                    and all(e_k > est_cache[g][1] for g in gens[k])
+                )
+            if not rows:
+                frontier = []
+                continue
+            # statistics per parent, restricted to the parent's cells (small dense blocks)
+            sup = np.zeros(len(rows))
+            pval = np.ones(len(rows))
+            by_parent: dict[tuple, list[int]] = {}
+            for j, par in enumerate(parents):
+                by_parent.setdefault(par, []).append(j)
+            enough_list = []
+            for par, js in by_parent.items():
+                idx = np.flatnonzero(kmask(par))
+                K1 = np.array([kmask(keys[rows[j]])[idx] for j in js])
+                K0 = 1.0 - K1
+                blk = ev.block(idx)
+                sup_js = ev.support(K1, blk)
+                sup[js] = sup_js
+                ok = sup_js >= self.min_support
+                n_candidates += int(np.count_nonzero(ok))
+                sel = np.flatnonzero(ok & np.array([screened[j] for j in js]))
+                if not len(sel):
+                    continue
+                cmp = compare_groups(
+                    K1,
+                    K0,
+                    blk["cnt"],
+                    blk["sum_v"],
+                    blk["G_vv"],
+                    blk["G_vn"],
+                    blk["G_nn"],
+                    self.test,
+                    ev.shift,
+                    rows=sel,
+                )
+                for q in sel:
+                    pval[js[q]] = cmp.p_value[q]
+                    enough_list.append(js[q])
+            enough = sorted(enough_list)
+            n_tests += len(enough)
+            cmp_p = pval
+            new = []
+            for j in enough:
+                if cmp_p[j] < self.alpha:
+                    k = keys[rows[j]]
+                    prem, concl = cands[k]
+                    n_k, e_k = est_cache[k]
+                    node = _Node(
+                        prem,
+                        concl,
+                        n_k,
+                        e_k,
+                        float(sup[j]),
+                        float(cmp_p[j]),
+                        parents[j],
+                        level,
+                    )
+                    accepted[k] = node
+                    new.append(node)
+            frontier = new
+
+        # ids: roots first, then by level, output symbol, premise
+        nodes = sorted(
+            accepted.values(), key=lambda nd: (nd.level, *order(nd.premise, nd.conclusion))
+        )
+        ids = {_key(nd.premise, nd.conclusion): k for k, nd in enumerate(nodes)}
+        has_child = {nd.parent_key for nd in nodes if nd.parent_key is not None}
+        rules = [
+            Rule(
+                premise=nd.premise,
+                conclusion=nd.conclusion,
+                estimate=nd.est,
+                n_records=int(nd.n),
+                support=nd.support,
+                p_value=nd.p,
+                parent=None if nd.parent_key is None else ids[nd.parent_key],
+                id=k,
+                maximal=(nd.level > 0 and _key(nd.premise, nd.conclusion) not in has_child),
+            )
+            for k, nd in enumerate(nodes)
+        ]
+        self.n_candidates_ = n_candidates
+        self.n_tests_ = n_tests
+        self.fit_seconds_ = time.perf_counter() - t0
+        meta = {
+            "search": self.get_params(),
+            "n_records": ev.n_records,
+            "n_cycles": ev.n_cycles,
+            "n_candidates": n_candidates,
+        }
+        self.rules_ = RuleSet(rules, voc, meta)
+        return self
+
+
+def _unkey(k: tuple) -> tuple:
+    return (tuple(sorted(k[0], key=lambda p: p.sort_key())), k[1])

@@ -1,0 +1,96 @@
+"""The reproduction pipeline and the benchmark runner, on small budgets (lite model)."""
+
+import json
+
+import pytest
+
+from multiped_lite.benchmark import markdown_table, run_benchmark
+from multiped_lite.cli import main
+from multiped_lite.experiment import make_network, reproduce, rule_counts, rules_markdown
+from multiped_lite.robot import RobotSpec
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+def test_reproduce_writes_every_artefact(tmp_path):
+    s = reproduce("lite", "SLSL", 150, 1, out=tmp_path, oracle_settings={"max_period": 2})
+    for f in [
+        "summary.json",
+        "learning_curve.png",
+        "gait.png",
+        "filmstrip.png",
+        "walk.gif",
+        "rules.md",
+        "rules.json",
+        "history.npz",
+    ]:
+        assert (tmp_path / f).stat().st_size > 0, f
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    for key in [
+        "sim",
+        "pattern",
+        "seed",
+        "ticks",
+        "oracle_bl_per_s",
+        "final_bl_per_s",
+        "fraction_of_oracle",
+        "ticks_to_85pct",
+        "rules_general",
+        "rules_specific",
+        "controller_ms_per_tick",
+    ]:
+        assert key in saved
+    assert saved["fraction_of_oracle"] == pytest.approx(
+        saved["final_bl_per_s"] / saved["oracle_bl_per_s"]
+    )
+    assert s["oracle_bl_per_s"] > 0 and saved["ticks"] == 150
+    assert [t for t, _ in saved["greedy_curve"]] == [50, 100, 150]
+
+
+def test_rule_table_and_counts():
+    spec = RobotSpec(pattern="SLSL")
+    net = make_network(spec, "kit", 0)
+    assert rule_counts(net.rules_) == {"general": 0, "type": {}, "module": {}}
+    assert rules_markdown(net.rules_).startswith("| id | scope |")
+    with pytest.raises(ValueError, match="unknown variant"):
+        make_network(spec, "magic")
+
+
+def test_benchmark_is_independent_of_parallelism(tmp_path):
+    kw = dict(
+        sims=("lite",),
+        methods=("q-independent", "evolution", "random", "walk"),
+        patterns=("SL",),
+        seeds=2,
+        ticks=40,
+        baseline_factor=2,
+        eval_every=20,
+    )
+    one = run_benchmark(workers=1, **kw)
+    two = run_benchmark(workers=2, out=tmp_path, **kw)
+
+    def strip(rows):  # timings differ from run to run, nothing else may
+        return [{k: v for k, v in r.items() if not k.endswith("ms_per_tick")} for r in rows]
+
+    assert strip(one["runs"]) == strip(two["runs"])
+    assert {(r["method"], r["seed"]) for r in one["runs"]} == {
+        (m, s) for m in kw["methods"] for s in range(2)
+    }
+    for f in ["benchmark.json", "benchmark.md", "benchmark.png"]:
+        assert (tmp_path / f).exists()
+    table = markdown_table(two["summary"])
+    assert "evolution" in table and table.count("\n") == 2 + 4
+    evo = [r for r in one["runs"] if r["method"] == "evolution"]
+    assert all(r["ticks"] == 80 for r in evo), "baselines get baseline_factor x the budget"
+
+
+def test_cli_errors(capsys):
+    assert main(["reproduce", "--sim", "ode"]) == 2
+    assert main(["reproduce", "--variant", "magic"]) == 2
+    assert main(["benchmark", "--methods", "spi,telepathy"]) == 2
+    assert main(["benchmark", "--patterns", "SLX"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown simulator 'ode'" in err and "telepathy" in err and "magic" in err
