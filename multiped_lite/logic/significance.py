@@ -111,10 +111,12 @@ def compare_groups(
             p[k] = _fisher_rao_scott(n1[k], n0[k], m1[k] + shift, m0[k] + shift, raw1, raw0)
     else:
         dof = np.maximum(np.minimum(eff1, eff0) - 1, 1.0)
-        zero = ok & (var <= 1e-300)
+        # groups that never differ (e.g. modules acting together with shared rewards) give
+        # a zero variance up to rounding: decide those by the sign of a non-trivial gap
+        zero = ok & (var <= 1e-24)
         live = ok & ~zero
         p[live] = stats.t.sf(t[live], dof[live])
-        p[zero] = np.where(m1[zero] > m0[zero], 0.0, 1.0)
+        p[zero] = np.where(m1[zero] - m0[zero] > 1e-9, 0.0, 1.0)
     return GroupComparison(n1, n0, eff1, eff0, m1 + shift, m0 + shift, t, p)
 
 

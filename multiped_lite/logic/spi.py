@@ -447,9 +447,10 @@ class SPISearch:
                     continue  # same coverage as the parent: nothing to compare
                 rows.append(idx)
                 parents.append(par)
+                tol = 1e-12 * max(1.0, abs(e_k))  # "strictly higher" beyond rounding
                 screened.append(
-                    e_k > accepted[par].est + self.min_gain
-                    and all(e_k > est_cache[g][1] for g in gens[k])
+                    e_k > accepted[par].est + self.min_gain + tol
+                    and all(e_k > est_cache[g][1] + tol for g in gens[k])
                 )
             if not rows:
                 frontier = []

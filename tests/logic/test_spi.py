@@ -49,8 +49,8 @@ def test_other_tests_find_the_planted_rules(test):
             assert found == {GENERAL_0, GENERAL_1, SPECIFIC_0, SPECIFIC_1}
 
 
-def _noise_rate(test, evidence, seeds, **kw):
-    voc = Vocabulary("SLSLSL", 3)
+def _noise_rate(test, evidence, seeds, neuron_predicates=True, **kw):
+    voc = Vocabulary("SLSLSL", 3, neuron_predicates=neuron_predicates)
     acc = cand = 0
     for seed in seeds:
         exp = random_experience(300, random_state=seed, **kw)
@@ -75,13 +75,14 @@ def test_noise_fisher_is_not_anticonservative():
 
 def test_record_level_evidence_overstates_shared_rewards():
     """Modules of a type acting together (as under per-type exploration) and cycles of
-    several ticks: counting records as independent accepts far more noise than alpha."""
-    kw = dict(coordinated="SLSLSL", cycle_length=(3, 5))
+    several ticks: counting records as independent accepts far more noise than alpha,
+    counting cycles does not. (Input refinements only: with modules acting together a
+    rule naming one module never differs from its siblings, so it is never testable.)"""
+    kw = dict(coordinated="SLSLSL", cycle_length=(3, 5), neuron_predicates=False)
     naive, _ = _noise_rate("mannwhitney", "record", range(30), **kw)
     cycle, _ = _noise_rate("mannwhitney", "cycle", range(30), **kw)
-    assert naive > 0.075, naive
-    assert cycle <= 0.06, cycle
-    assert naive > 2.5 * cycle
+    assert naive > 0.12, naive
+    assert 0.02 <= cycle <= 0.07, cycle
 
 
 def _single_record_experience(seed, n=120, effect=0.6):

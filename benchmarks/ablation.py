@@ -1,0 +1,129 @@
+"""Ablation of the learner's design choices: each variant × seeds, fraction of the oracle.
+
+    python benchmarks/ablation.py [--sim lite] [--seeds 10] [--ticks 1500] [--only a,b]
+                                  [--out benchmarks/results/ablation.json]
+
+Every variant is the kit's learner with one or more choices changed (the environment's
+cycle rule / reward, the network's exploration, output symbols, type predicates, the
+test, ...). For each seed it records the greedy speed as a fraction of the oracle at the
+end, and the first tick from which it stays at or above 85% of the oracle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from multiped_lite.experiment import VARIANTS
+
+KIT_ENV, KIT_NET = VARIANTS["kit"]["env"], VARIANTS["kit"]["net"]
+ABLATIONS: dict[str, tuple[dict, dict]] = {
+    "kit": ({}, {}),
+    "paper (literal)": (VARIANTS["paper"]["env"], VARIANTS["paper"]["net"]),
+    "paper cycle rule (start level)": ({"cycle_rule": "start"}, {}),
+    "shared output symbols": ({}, {"output_symbols": "shared"}),
+    "exploration per neuron": ({}, {"exploration": "neuron"}),
+    "exploration per type, no gait variants": ({}, {"exploration": "type"}),
+    "type predicates": ({}, {"type_predicates": True}),
+    "welch t-test": ({}, {"test": "welch"}),
+    "divisor = ticks": ({"reward_divisor": "ticks"}, {}),
+    "capped cycles get 0": ({"capped_reward": "zero"}, {}),
+    "gait hold 2 cycles": ({}, {"gait_hold": 2}),
+}
+
+
+def run(name: str, sim: str, pattern: str, seed: int, ticks: int, oracle_v: float) -> dict:
+    from multiped_lite.env import make_env
+    from multiped_lite.logic.neuron import LogicNetwork
+    from multiped_lite.robot import RobotSpec
+    from multiped_lite.train import train
+
+    env_kw, net_kw = ABLATIONS[name]
+    spec = RobotSpec(pattern=pattern)
+    env = make_env(sim, spec=spec, **{**KIT_ENV, **env_kw})
+    net = LogicNetwork(pattern, spec.n_levels, random_state=seed, **{**KIT_NET, **net_kw})
+    res = train(env, net, ticks, seed=seed, eval_every=50)
+    env.close()
+    final = res.greedy[-1][1]
+    return {
+        "variant": name,
+        "seed": seed,
+        "fraction": final / oracle_v,
+        "ticks_to_85pct": res.ticks_to(0.85 * oracle_v),
+        "controller_ms_per_tick": res.controller_ms_per_tick,
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from multiped_lite.baselines.oracle import oracle
+    from multiped_lite.robot import RobotSpec
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sim", default="lite")
+    ap.add_argument("--pattern", default="SLSLSL")
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=100, help="seeds not used while tuning")
+    ap.add_argument("--ticks", type=int, default=1500)
+    ap.add_argument("--only", default="", help="comma-separated variant names")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "ablation.json"))
+    args = ap.parse_args(argv)
+    names = [n for n in args.only.split(",") if n] or list(ABLATIONS)
+    for n in names:
+        if n not in ABLATIONS:
+            raise SystemExit(f"unknown variant {n!r}: {', '.join(ABLATIONS)}")
+    o = oracle(args.sim, RobotSpec(pattern=args.pattern)).bl_per_s
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    jobs = [(n, args.sim, args.pattern, s, args.ticks, o) for n in names for s in seeds]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        rows = list(pool.map(run, *zip(*jobs, strict=True)))
+    table = []
+    for n in names:
+        rs = [r for r in rows if r["variant"] == n]
+        f = np.array([r["fraction"] for r in rs])
+        reach = [r["ticks_to_85pct"] for r in rs if r["ticks_to_85pct"] is not None]
+        table.append(
+            {
+                "variant": n,
+                "median_fraction": float(np.median(f)),
+                "q25": float(np.percentile(f, 25)),
+                "q75": float(np.percentile(f, 75)),
+                "seeds_at_85pct": len(reach),
+                "seeds": len(rs),
+                "median_ticks_to_85pct": float(np.median(reach)) if reach else None,
+                "controller_ms_per_tick": float(
+                    np.median([r["controller_ms_per_tick"] for r in rs])
+                ),
+            }
+        )
+        t = table[-1]
+        print(
+            f"{n:42s} median {t['median_fraction']:.2f} [{t['q25']:.2f}, {t['q75']:.2f}]  "
+            f"≥85%: {t['seeds_at_85pct']}/{t['seeds']}  ticks {t['median_ticks_to_85pct']}"
+        )
+    result = {
+        "sim": args.sim,
+        "pattern": args.pattern,
+        "ticks": args.ticks,
+        "seeds": list(seeds),
+        "oracle_bl_per_s": o,
+        "wall_s": time.perf_counter() - t0,
+        "table": table,
+        "runs": rows,
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {out}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
