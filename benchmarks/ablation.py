@@ -35,6 +35,17 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "divisor = ticks": ({"reward_divisor": "ticks"}, {}),
     "capped cycles get 0": ({"capped_reward": "zero"}, {}),
     "gait hold 2 cycles": ({}, {"gait_hold": 2}),
+    "gait hold 8 cycles": ({}, {"gait_hold": 8}),
+    "gait variants twice as often": ({}, {"gait_prob": 0.4}),
+    "epsilon 0.02": ({}, {"epsilon": 0.02}),
+    "record-level evidence (naive)": ({}, {"evidence": "record"}),
+    "window 200 ticks": ({}, {"window": 1200}),
+    "window 400 ticks": ({}, {"window": 2400}),
+    "window 800 ticks": ({}, {"window": 4800}),
+    "roots decide too": ({}, {"use_roots": True}),
+    "gait hold 12 cycles": ({}, {"gait_hold": 12}),
+    "gait hold 16 cycles": ({}, {"gait_hold": 16}),
+    "gait hold 8 + window 800 ticks": ({}, {"gait_hold": 8, "window": 4800}),
 }
 
 

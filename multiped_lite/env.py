@@ -14,8 +14,17 @@
   (``first_tick``, ``last_tick``, ``ticks``, ``distance_m``, ``r``, ``empty``, ``capped``);
   every tick from first to last gets ``r`` (see `multiped_lite.reward`).
 * ``info`` also has ``tick``, ``forward_m`` (displacement since reset along the initial
-  heading), ``yaw_deg`` (heading change since reset), ``progress_m`` and ``levels``
-  (every module's measured level).
+  heading), ``yaw_deg`` (heading change since reset), ``progress_m``, ``levels``
+  (every module's measured level) and ``faults`` (the active faults, as strings).
+
+**Faults** (`multiped_lite.faults`): ``make_env(..., faults=["reverse:4"])`` builds a
+faulty robot (kept in ``options["faults"]`` as strings, so a checkpoint rebuilds it);
+``env.unwrapped.set_faults([...])`` switches faults during a run, from the next tick on.
+`reset` restores the constructor's faults, so an env is a pure function of its options,
+the seed, the actions and the fault switches made since reset (``persist=True`` makes a
+switch the robot's faults at reset too, and updates ``options``). The observation stays
+the measured angle quantized by the *nominal* level table: a reversed module 1 shows in
+the input, as it would on a real robot.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from multiped_lite.faults import Fault, FaultsLike, check_faults
 from multiped_lite.reward import StepCycleReward
 from multiped_lite.robot import RobotSpec
 from multiped_lite.sim.base import Simulator
@@ -65,6 +75,7 @@ class MultipedEnv(gym.Env):
         reward_divisor: str = "paper",
         capped_reward: str = "formula",
         gui: bool = False,
+        faults: FaultsLike = None,
     ) -> None:
         if spec is None:
             spec = RobotSpec()
@@ -76,6 +87,7 @@ class MultipedEnv(gym.Env):
             raise ValueError(f"render_mode={render_mode!r}: use None or 'rgb_array'")
         if max_ticks is not None and (isinstance(max_ticks, bool) or int(max_ticks) < 1):
             raise ValueError(f"max_ticks={max_ticks!r} must be a positive integer or None")
+        reset_faults = check_faults(faults, spec)
         self.robot = spec
         self._level_angles = spec.level_angle_table()  # (modules, levels), for quantizing
         self.sim_name = sim
@@ -89,7 +101,9 @@ class MultipedEnv(gym.Env):
             "cycle_rule": cycle_rule,
             "reward_divisor": reward_divisor,
             "capped_reward": capped_reward,
+            "faults": [str(f) for f in reset_faults],
         }
+        self._reset_faults = reset_faults
         self.cycles = StepCycleReward(
             start_level=0,
             max_cycle_ticks=max_cycle_ticks,
@@ -103,6 +117,9 @@ class MultipedEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": 1.0 / spec.tick_s}
         options = {"gui": True} if gui else {}
         self.sim = make_simulator(sim, spec, **options)
+        if reset_faults:
+            self.sim.set_faults(reset_faults)
+            self.sim.reset()
         self._start()
 
     # --- gymnasium API -------------------------------------------------------------
@@ -112,6 +129,8 @@ class MultipedEnv(gym.Env):
         super().reset(seed=seed)
         if options:
             raise ValueError(f"reset() takes no options, got {sorted(options)}")
+        if self.sim.faults != self._reset_faults:
+            self.sim.set_faults(self._reset_faults)
         self.sim.reset(seed)
         self._start()
         return self._obs(), self._info(progress=0.0, cycle=None)
@@ -136,6 +155,24 @@ class MultipedEnv(gym.Env):
 
     def close(self) -> None:
         self.sim.close()
+
+    # --- faults --------------------------------------------------------------------
+    @property
+    def faults(self) -> tuple[Fault, ...]:
+        """The faults acting now."""
+        return self.sim.faults
+
+    def set_faults(self, faults: FaultsLike, *, persist: bool = False) -> None:
+        """Switch the robot's faults (``[]``: healthy); the next `step` runs with them.
+
+        Until the next `reset`, which restores ``options["faults"]`` — unless `persist`,
+        which makes these the robot's faults at reset too (and updates ``options``).
+        """
+        faults = check_faults(faults, self.robot)
+        self.sim.set_faults(faults)
+        if persist:
+            self._reset_faults = faults
+            self.options["faults"] = [str(f) for f in faults]
 
     # --- internals -----------------------------------------------------------------
     def _start(self) -> None:
@@ -169,6 +206,7 @@ class MultipedEnv(gym.Env):
             "progress_m": float(progress),
             "levels": self._levels.copy(),
             "cycle": cycle,
+            "faults": [str(f) for f in self.sim.faults],
         }
 
     def _check_action(self, action: Any) -> np.ndarray:

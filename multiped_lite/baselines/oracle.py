@@ -12,8 +12,8 @@ The search:
 3. the best `refine_top` gaits then refined per module by coordinate ascent.
 
 On a tiny robot the result is checked against brute force over the whole class
-(`brute_force`). Results are cached per (simulator, spec, search settings) as JSON under
-``$XDG_CACHE_HOME/multiped-lite`` (or ``~/.cache/multiped-lite``).
+(`brute_force`). Results are cached per (simulator, spec, faults, search settings) as JSON
+under ``$XDG_CACHE_HOME/multiped-lite`` (or ``~/.cache/multiped-lite``).
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from multiped_lite.faults import FaultsLike, check_faults
 from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.robot import RobotSpec
 
@@ -226,26 +227,33 @@ def cache_dir() -> Path:
     return Path(root) / "multiped-lite"
 
 
-def _cache_path(sim: str, spec: RobotSpec, settings: dict) -> Path:
-    key = json.dumps(
-        {"v": CACHE_VERSION, "sim": sim, "spec": spec.to_dict(), "settings": settings},
-        sort_keys=True,
-    )
+def _cache_path(sim: str, spec: RobotSpec, settings: dict, faults: list[str] | None = None) -> Path:
+    key = {"v": CACHE_VERSION, "sim": sim, "spec": spec.to_dict(), "settings": settings}
+    if faults:  # a healthy robot keeps the key it always had
+        key["faults"] = list(faults)
+    key = json.dumps(key, sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     return cache_dir() / f"oracle-{sim}-{spec.pattern[:24]}-{digest}.json"
 
 
 def oracle(
-    sim: str, spec: RobotSpec | None = None, *, cache: bool = True, **settings
+    sim: str,
+    spec: RobotSpec | None = None,
+    *,
+    cache: bool = True,
+    faults: FaultsLike = None,
+    **settings,
 ) -> OracleResult:
-    """The oracle for (simulator, spec), from the cache when it has been found before.
+    """The oracle for (simulator, spec, faults), from the cache when it has been found before.
 
     On ``"lite"`` the search of the module docstring; on ``"bullet"`` the lite oracle's best
-    gaits re-evaluated in 3D and refined there per module (`transfer`).
+    gaits re-evaluated in 3D and refined there per module (`transfer`). `faults`: those of
+    the robot (see `multiped_lite.faults`), e.g. ``["reverse:4"]``.
     """
     from multiped_lite.env import make_env
 
     spec = spec or RobotSpec()
+    fault_strs = [str(f) for f in check_faults(faults, spec)]
     defaults = dict(
         max_period=4, exhaustive_limit=729, starts=2, refine_top=3, warmup=12, min_ticks=24, seed=0
     )
@@ -253,15 +261,15 @@ def oracle(
     if unknown:
         raise ValueError(f"unknown oracle setting(s) {unknown}")
     defaults.update(settings)
-    path = _cache_path(sim, spec, defaults)
+    path = _cache_path(sim, spec, defaults, fault_strs)
     if cache and path.exists():
         try:
             return OracleResult(**json.loads(path.read_text()))
         except (ValueError, TypeError) as e:
             warnings.warn(f"ignoring a broken oracle cache file {path}: {e}", stacklevel=2)
     if sim == "bullet":
-        lite = oracle("lite", spec, cache=cache, **settings)
-        env = make_env("bullet", spec=spec)
+        lite = oracle("lite", spec, cache=cache, faults=fault_strs, **settings)
+        env = make_env("bullet", spec=spec, faults=fault_strs)
         try:
             v, g, evals = transfer(
                 env,
@@ -282,11 +290,13 @@ def oracle(
             {**defaults, "method": "lite candidates, refined in 3D"},
         )
     else:
-        env = make_env(sim, spec=spec)
+        env = make_env(sim, spec=spec, faults=fault_strs)
         try:
             result = search(env, **defaults)
         finally:
             env.close()
+    if fault_strs:
+        result.settings["faults"] = fault_strs
     if cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")

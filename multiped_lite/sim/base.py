@@ -3,6 +3,12 @@
 Each backend builds the robot from a `RobotSpec`, rebuilds its whole world on `reset`
 (cached solver state would otherwise make runs depend on history), and advances one
 control tick per `step`. Poses are in metres and radians; forward is +x at reset.
+
+Faults (`multiped_lite.faults`) are part of the robot a simulator models: `set_faults`
+switches them at once (the next `step` drives the motors from the faulty level->angle
+table `level_table`, and a friction fault changes the feet's contact friction now). They
+stay across `reset` — a reset robot is still broken, its rest pose is "every command at
+level 0" of the faulty table — until the next `set_faults`.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from multiped_lite.faults import Fault, FaultsLike, check_faults, fault_table, friction_factor
 from multiped_lite.robot import RobotSpec
 
 
@@ -32,6 +39,23 @@ class Simulator(abc.ABC):
 
     def __init__(self, spec: RobotSpec) -> None:
         self.spec = spec
+        self.faults: tuple[Fault, ...] = ()
+        # the angle (rad) each module's motors drive to for each commanded level
+        self.level_table: np.ndarray = spec.level_angle_table()
+        self.friction_factor = 1.0  # on the feet's ground friction
+
+    def set_faults(self, faults: FaultsLike) -> None:
+        """Make the robot faulty (or healthy with ``[]``) from now on (see the module doc)."""
+        faults = check_faults(faults, self.spec)
+        old = self.friction_factor
+        self.faults = faults
+        self.level_table = fault_table(self.spec, faults)
+        self.friction_factor = friction_factor(faults)
+        if self.friction_factor != old:
+            self._friction_changed()
+
+    def _friction_changed(self) -> None:  # noqa: B027 - optional hook
+        """Apply `friction_factor` to the world now (backends with contacts override)."""
 
     @abc.abstractmethod
     def reset(self, seed: int | None = None) -> None:

@@ -93,7 +93,7 @@ class BulletSimulator(Simulator):
 
     # --- world ---------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> None:
-        pb, c, s = self._p, self._client, self.spec
+        pb, c = self._p, self._client
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
         with _quiet():
@@ -108,7 +108,7 @@ class BulletSimulator(Simulator):
         ground = c.createMultiBody(0, plane)
         c.changeDynamics(ground, -1, lateralFriction=1.0)
         self._robot = self._build()
-        self._targets = s.target_angles(np.zeros(s.n_modules, dtype=int))
+        self._targets = self.level_table[:, 0].copy()
         for m, j in enumerate(self._joint_ids):
             c.resetJointState(self._robot, j, float(self._targets[m // 2]))
         self._drive(self._targets)
@@ -180,8 +180,20 @@ class BulletSimulator(Simulator):
             c.changeDynamics(body, j, lateralFriction=s.body_friction)
         for m, j in enumerate(self._joint_ids):
             slip = S_TIP_ROLLER if s.pattern[m // 2] == "S" else L_FOOT_ROLLER
-            c.changeDynamics(body, j, lateralFriction=s.foot_friction, anisotropicFriction=slip)
+            c.changeDynamics(
+                body, j, lateralFriction=self._foot_friction(), anisotropicFriction=slip
+            )
         return body
+
+    def _foot_friction(self) -> float:
+        return self.spec.foot_friction * self.friction_factor  # exact when healthy (x 1.0)
+
+    def _friction_changed(self) -> None:
+        """A friction fault: the feet's lateral friction changes at once (mid-run too)."""
+        if self._client is None or self._robot < 0:
+            return
+        for j in self._joint_ids:
+            self._client.changeDynamics(self._robot, j, lateralFriction=self._foot_friction())
 
     def _limb_shapes(self, t: str, side: int) -> tuple[int, int]:
         """Collision and visual shape of one limb in its hip frame (at angle 0)."""
@@ -241,7 +253,8 @@ class BulletSimulator(Simulator):
 
     # --- protocol ------------------------------------------------------------------
     def step(self, levels: np.ndarray) -> None:
-        self._targets = self.spec.target_angles(levels)
+        levels = np.asarray(levels, dtype=int)
+        self._targets = self.level_table[np.arange(self.spec.n_modules), levels]
         self._drive(self._targets)
         for _ in range(self._substeps):
             self._client.stepSimulation()

@@ -162,7 +162,6 @@ class LiteSimulator(Simulator):
         self._nref = np.arange(self.substeps + 1) * (s.tick_s * REFERENCE_HZ / self.substeps)
         self._nref_mid = self._nref[:-1] + 0.5 * (s.tick_s * REFERENCE_HZ / self.substeps)
         self._mod_range = np.arange(n)
-        self._level_table = np.stack([s.level_angles(t) for t in s.pattern])
         self._plans: dict = {}
         self.space: pymunk.Space | None = None
         self.reset()
@@ -230,7 +229,7 @@ class LiteSimulator(Simulator):
             self._b_ptrs = [pj._constraint for pj in self._belly]
             self._body_ptr, self._space_ptr = body._body, space._space
         # rest pose: every limb at level 0, the body on its supports
-        self._angles = self._level_table[:, 0].copy()
+        self._angles = self.level_table[:, 0].copy()
         self._targets = self._angles.copy()
         depth, px = self._support_points(self._angles[None, :])
         g0, g1 = self._support_line(px, depth)
@@ -324,7 +323,8 @@ class LiteSimulator(Simulator):
         n = s.n_modules
         k = len(self._sides)
         caps = np.empty((loads.shape[0], k * n + 2))
-        half = 0.5 * s.foot_friction * loads[:, :n]
+        mu = s.foot_friction * self.friction_factor  # exactly foot_friction when healthy
+        half = 0.5 * mu * loads[:, :n]
         if len(self._l_idx):
             th = angles[:, self._l_idx]
             half[:, self._l_idx] *= np.abs(np.sin(th)) + np.abs(np.cos(th))
@@ -424,6 +424,10 @@ class LiteSimulator(Simulator):
             s_moved=bool(moving[self._s_idx].any()) if len(self._s_idx) else False,
         )
 
+    def _friction_changed(self) -> None:
+        """A friction fault: the caps follow from the next tick (plans hold caps: drop them)."""
+        self._plans.clear()
+
     # --- pymunk side ---------------------------------------------------------------
     def _pose2(self) -> tuple[float, float, float]:
         if _cp is not None:
@@ -501,7 +505,7 @@ class LiteSimulator(Simulator):
     # --- protocol ------------------------------------------------------------------
     def step(self, levels: np.ndarray) -> None:
         levels = np.asarray(levels, dtype=int)
-        targets = self._level_table[self._mod_range, levels]
+        targets = self.level_table[self._mod_range, levels]
         err0 = targets - self._angles
         err0[np.abs(err0) < SNAP_RAD] = 0.0
         self._targets = targets
