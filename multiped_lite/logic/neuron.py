@@ -29,6 +29,7 @@ from .spi import SPISearch
 __all__ = ["Decision", "LogicNeuron", "LogicNetwork", "EXPLORATION"]
 
 EXPLORATION = ("neuron", "type", "gait")
+DECIDE_ON = ("estimate", "recent")
 
 
 @dataclass(frozen=True)
@@ -57,8 +58,15 @@ class Decision:
 class _RuleIndex:
     """Accepted rules grouped for fast lookup of the applicable rules of a neuron."""
 
-    def __init__(self, rules: RuleSet | None, vocabulary: Vocabulary, use_roots: bool) -> None:
+    def __init__(
+        self,
+        rules: RuleSet | None,
+        vocabulary: Vocabulary,
+        use_roots: bool,
+        values: dict[int, float] | None = None,
+    ) -> None:
         self.vocabulary = vocabulary
+        self.decision_values = values or {}  # rule id -> value that decides (default: estimate)
         self.cache: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, tuple]] = {}
         self.entries: list[tuple[Rule, int, str | None, dict[int, int], int]] = []
         if rules is None:
@@ -97,7 +105,8 @@ class _RuleIndex:
             # most specific first; then the higher estimate; then the lower id
             if b is None or (r.specificity, r.estimate, -r.id) > (b.specificity, b.estimate, -b.id):
                 best[lv] = r
-        vals = np.array([np.nan if b is None else b.estimate for b in best])
+        dv = self.decision_values
+        vals = np.array([np.nan if b is None else dv.get(b.id, b.estimate) for b in best])
         out = (vals, tuple(best))
         self.cache[key] = out
         return out
@@ -243,6 +252,9 @@ class LogicNetwork:
         epsilon: float = 0.05,
         gait_prob: float = 0.2,
         gait_hold: int = 4,
+        clock_group: bool = False,
+        decide_on: str = "estimate",
+        recent_records: int = 24,
         test: str = "mannwhitney",
         alpha: float = 0.05,
         min_support: float = 4,
@@ -267,6 +279,13 @@ class LogicNetwork:
         self.epsilon = epsilon
         self.gait_prob = gait_prob
         self.gait_hold = gait_hold
+        self.clock_group = clock_group
+        if decide_on not in DECIDE_ON:
+            raise ValueError(f"decide_on must be one of {DECIDE_ON}, got {decide_on!r}")
+        if recent_records < 1:
+            raise ValueError("recent_records must be >= 1")
+        self.decide_on = decide_on
+        self.recent_records = recent_records
         self.test = test
         self.alpha = alpha
         self.min_support = min_support
@@ -290,6 +309,10 @@ class LogicNetwork:
             type_predicates=self.type_predicates,
         )
         voc = self.vocabulary_
+        # exploration groups: the module types, and with clock_group module 1 on its own
+        self.groups_ = [
+            "clock" if (self.clock_group and i == 0) else t for i, t in enumerate(voc.neuron_types)
+        ]
         self.rng_ = np.random.default_rng(self.random_state)
         self.search_ = SPISearch(
             voc,
@@ -320,9 +343,34 @@ class LogicNetwork:
     def n_neurons(self) -> int:
         return self.vocabulary_.n_neurons
 
+    def _recent_values(self, rules: RuleSet) -> dict[int, float]:
+        """Mean reward of each rule's `recent_records` most recent records (decide_on="recent").
+
+        A rule's estimate pools every record since the start, most of them gathered under
+        gaits the robot no longer walks; deciding on the recent ones compares a held gait
+        variant with the incumbent under the same gait context (a deviation from the paper,
+        see the README).
+        """
+        voc, exp = self.vocabulary_, self.experience_
+        cols = exp.columns(rewarded_only=True)
+        if not len(cols["reward"]):
+            return {}
+        neuron, inputs, reward = cols["neuron"], cols["inputs"], cols["reward"]
+        symbols = voc.symbol_table[neuron, cols["output"]]
+        out = {}
+        for r in rules:
+            m = voc.mask(r.conclusion, neuron, inputs, symbols)
+            for p in r.premise:
+                m &= voc.mask(p, neuron, inputs, symbols)
+            idx = np.flatnonzero(m)[-self.recent_records :]
+            if idx.size:
+                out[r.id] = float(reward[idx].mean())
+        return out
+
     def _set_rules(self, rules: RuleSet, tick: int | None) -> None:
         self.rules_ = rules
-        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots)
+        values = self._recent_values(rules) if self.decide_on == "recent" else None
+        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots, values)
         self._greedy_cache: dict[tuple, list[Decision]] = {}
         for n in self.neurons_:
             n.set_rules(rules, self._index)
@@ -393,15 +441,15 @@ class LogicNetwork:
                     d = _replace(d, lv, voc, "explore" if d.reason == "rule" else "no rule")
                 out.append(d)
         else:
-            types = voc.module_types
-            u = self.rng_.random(2 * len(types))  # one draw and one random level per type
+            groups = list(dict.fromkeys(self.groups_))
+            u = self.rng_.random(2 * len(groups))  # one draw and one random level per group
             draws = {
-                t: (u[2 * k] < self.epsilon, min(int(u[2 * k + 1] * L), L - 1))
-                for k, t in enumerate(types)
+                g: (u[2 * k] < self.epsilon, min(int(u[2 * k + 1] * L), L - 1))
+                for k, g in enumerate(groups)
             }
             v = self.variant_
             for d in greedy:
-                t = voc.neuron_types[d.neuron]
+                t = self.groups_[d.neuron]
                 explore, lv = draws[t]
                 if v is not None and v["type"] == t and v["phase"] == x:
                     d = _replace(d, v["level"], voc, "gait variant")
@@ -452,9 +500,10 @@ class LogicNetwork:
         if not phases or rng.random() >= self.gait_prob:
             return
         voc = self.vocabulary_
-        t = voc.module_types[int(rng.integers(len(voc.module_types)))]
+        groups = list(dict.fromkeys(self.groups_))
+        t = groups[int(rng.integers(len(groups)))]
         phase = phases[int(rng.integers(len(phases)))]
-        first = voc.neuron_types.index(t)
+        first = self.groups_.index(t)
         greedy = self.neurons_[first].greedy(phase).level
         others = [lv for lv in range(voc.n_levels) if lv != greedy]
         level = others[int(rng.integers(len(others)))]
@@ -471,6 +520,9 @@ class LogicNetwork:
         "epsilon",
         "gait_prob",
         "gait_hold",
+        "clock_group",
+        "decide_on",
+        "recent_records",
         "test",
         "alpha",
         "min_support",

@@ -194,3 +194,29 @@ def test_checkpoint_state_resumes_bitwise(tmp_path):
     a2, _ = drive(twin, env_copy, obs, range(151, 301))
     assert np.array_equal(a1, a2)
     assert net.rules_.same_as(twin.rules_)
+
+
+def test_recent_decision_values_are_the_latest_records_mean():
+    net = LogicNetwork(
+        "SL", 2, exploration="type", decide_on="recent", recent_records=3, random_state=0
+    )
+    # ticks 1..6 with input (0, 0): S up, L forward; the last three cycles earn more
+    for t in range(1, 7):
+        net.experience_.record(t, (0, 0), [0, 0])
+        net.experience_.assign_reward(t, t, 0.01 if t <= 3 else 0.04)
+    rules = net.search_.fit(net.experience_).rules_
+    values = net._recent_values(rules)
+    root_up = next(r for r in rules if r.is_root and r.conclusion.symbol == "up")
+    assert values[root_up.id] == pytest.approx(0.04)
+    assert root_up.estimate == pytest.approx(0.025)
+    with pytest.raises(ValueError, match="decide_on"):
+        LogicNetwork("SL", decide_on="latest")
+
+
+def test_clock_group_lets_module_1_explore_alone():
+    net = LogicNetwork("SLS", exploration="type", epsilon=1.0, clock_group=True, random_state=2)
+    assert net.groups_ == ["clock", "L", "S"]
+    acts = np.array([net.act((0, 0), t) for t in range(1, 200)])
+    assert (acts[:, 0] != acts[:, 2]).any(), "module 1 no longer moves with the other S"
+    twin = LogicNetwork(**net.get_params())
+    assert twin.clock_group and twin.groups_ == net.groups_
