@@ -44,6 +44,8 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "window 800 ticks": ({}, {"window": 4800}),
     "roots decide too": ({}, {"use_roots": True}),
     "module 1 explores as its own group": ({}, {"clock_group": True}),
+    "whole-cycle variants": ({}, {"gait_mode": "cycle"}),
+    "whole-cycle variants + decide on recent": ({}, {"gait_mode": "cycle", "decide_on": "recent"}),
     "decide on recent records (24)": ({}, {"decide_on": "recent"}),
     "decide on recent records (48)": ({}, {"decide_on": "recent", "recent_records": 48}),
     "decide on recent (24) + gait hold 8": ({}, {"decide_on": "recent", "gait_hold": 8}),

@@ -30,6 +30,8 @@ __all__ = ["Decision", "LogicNeuron", "LogicNetwork", "EXPLORATION"]
 
 EXPLORATION = ("neuron", "type", "gait")
 DECIDE_ON = ("estimate", "recent")
+GAIT_MODES = ("phase", "cycle")
+GREEDY_FALLBACKS = ("roots", "level0")
 
 
 @dataclass(frozen=True)
@@ -252,6 +254,8 @@ class LogicNetwork:
         epsilon: float = 0.05,
         gait_prob: float = 0.2,
         gait_hold: int = 4,
+        gait_mode: str = "phase",
+        greedy_fallback: str = "roots",
         clock_group: bool = False,
         decide_on: str = "estimate",
         recent_records: int = 24,
@@ -279,6 +283,14 @@ class LogicNetwork:
         self.epsilon = epsilon
         self.gait_prob = gait_prob
         self.gait_hold = gait_hold
+        if gait_mode not in GAIT_MODES:
+            raise ValueError(f"gait_mode must be one of {GAIT_MODES}, got {gait_mode!r}")
+        self.gait_mode = gait_mode
+        if greedy_fallback not in GREEDY_FALLBACKS:
+            raise ValueError(
+                f"greedy_fallback must be one of {GREEDY_FALLBACKS}, got {greedy_fallback!r}"
+            )
+        self.greedy_fallback = greedy_fallback
         self.clock_group = clock_group
         if decide_on not in DECIDE_ON:
             raise ValueError(f"decide_on must be one of {DECIDE_ON}, got {decide_on!r}")
@@ -329,6 +341,7 @@ class LogicNetwork:
             for i in range(voc.n_neurons)
         ]
         self.rules_ = RuleSet([], voc)
+        self._fallback_levels = np.zeros(voc.n_neurons, dtype=np.int64)
         self._index = _RuleIndex(None, voc, self.use_roots)
         self._greedy_cache = {}
         self.decisions_: list[Decision] = []
@@ -336,6 +349,7 @@ class LogicNetwork:
         self.rule_spans_: dict[str, list[list]] = {}  # formula -> [[from, to or None], ...]
         self.variant_: dict | None = None
         self._tick_obs: dict[int, tuple[int, ...]] = {}
+        self._tick_act: dict[int, list[int]] = {}  # levels sent at each tick of open cycles
         self._last_tick: int | None = None
         return self
 
@@ -370,6 +384,7 @@ class LogicNetwork:
     def _set_rules(self, rules: RuleSet, tick: int | None) -> None:
         self.rules_ = rules
         values = self._recent_values(rules) if self.decide_on == "recent" else None
+        self._fallback_levels = self._root_levels(rules)
         self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots, values)
         self._greedy_cache: dict[tuple, list[Decision]] = {}
         for n in self.neurons_:
@@ -418,11 +433,31 @@ class LogicNetwork:
             raise ValueError(f"inputs {xi} outside the ranges {voc.input_sizes}")
         return xi
 
-    def greedy_action(self, obs, default_level: int = 0) -> np.ndarray:
-        """Decisions without exploration and without recording (for evaluation);
-        ``default_level`` where no rule applies (e.g. -1 to mark those neurons)."""
+    def greedy_action(self, obs, default_level: int | None = None) -> np.ndarray:
+        """Decisions without exploration and without recording (for evaluation).
+
+        Where no accepted rule applies, ``default_level`` if given (e.g. -1 to mark those
+        neurons), else by ``greedy_fallback``: ``"roots"`` — the most general rules decide
+        (the output with the best mean reward of the neuron's type), ``"level0"`` — rest.
+        """
         x = self._obs(obs)
-        return np.array([n.greedy(x, default_level).level for n in self.neurons_], dtype=np.int64)
+        if default_level is not None:
+            return np.array([n.greedy(x, default_level).level for n in self.neurons_])
+        lv = np.array([n.greedy(x, -1).level for n in self.neurons_], dtype=np.int64)
+        return np.where(lv < 0, self._fallback_levels, lv)
+
+    def _root_levels(self, rules: RuleSet) -> np.ndarray:
+        """Per neuron, the level whose root rule ``∀i (output(i)=y → r)`` is highest."""
+        voc = self.vocabulary_
+        out = np.zeros(voc.n_neurons, dtype=np.int64)
+        if self.greedy_fallback != "roots":
+            return out
+        best = {r.conclusion.symbol: r.estimate for r in rules.roots()}
+        for i in range(voc.n_neurons):
+            vals = [best.get(voc.symbol(i, lv), -np.inf) for lv in range(voc.n_levels)]
+            if np.isfinite(max(vals)):
+                out[i] = int(np.argmax(vals))
+        return out
 
     def act(self, obs, tick: int) -> np.ndarray:
         """Decide every neuron's output level for this tick and record the experience."""
@@ -433,7 +468,14 @@ class LogicNetwork:
         if greedy is None:
             greedy = self._greedy_cache[x] = [n.greedy(x) for n in self.neurons_]
         out: list[Decision] = []
-        if self.exploration == "neuron":
+        v = self.variant_
+        if v is not None and "table" in v:  # a whole-cycle variant, played open loop
+            row = v["table"][v["pos"] % len(v["table"])]
+            v["pos"] += 1
+            if v["pos"] >= v["ticks"]:
+                self.variant_ = None
+            out = [_replace(d, row[d.neuron], voc, "gait variant") for d in greedy]
+        elif self.exploration == "neuron":
             u = self.rng_.random(2 * len(greedy))  # per neuron: explore?, random level
             for k, d in enumerate(greedy):
                 if d.reason == "no rule" or u[2 * k] < self.epsilon:
@@ -460,9 +502,11 @@ class LogicNetwork:
         levels = np.array([d.level for d in out], dtype=np.int64)
         self.experience_.record(tick, x, levels)
         self._tick_obs[tick] = x
+        self._tick_act[tick] = levels.tolist()
         if len(self._tick_obs) > 10_000:  # cycles never closed: keep memory bounded
             for t in sorted(self._tick_obs)[:5_000]:
                 del self._tick_obs[t]
+                self._tick_act.pop(t, None)
         self._last_tick = tick
         return levels
 
@@ -483,15 +527,33 @@ class LogicNetwork:
                 self._tick_obs[t] for t in range(first_tick, last_tick + 1) if t in self._tick_obs
             )
         )
+        span = range(first_tick, last_tick + 1)
+        rows = [self._tick_act[t] for t in span if t in self._tick_act]
+        if len(rows) != len(span):
+            rows = []  # part of the cycle was not recorded here: no whole-cycle variant
         for t in [t for t in self._tick_obs if t <= last_tick]:
             del self._tick_obs[t]
+            self._tick_act.pop(t, None)
         if self.exploration == "gait":
-            self._gait_step(phases)
+            self._gait_step(phases, rows)
         return n
 
-    def _gait_step(self, phases: list[tuple[int, ...]]) -> None:
-        """At a cycle start: count down the held variant or start a new one."""
+    def _gait_step(self, phases: list[tuple[int, ...]], rows: list[list[int]]) -> None:
+        """At a cycle start: count down the held variant or start a new one.
+
+        ``gait_mode="phase"``: one group's output at one input (phase) is switched.
+        ``gait_mode="cycle"``: the cycle that just closed (`rows`, the levels sent at each
+        of its ticks) with one group's level at one of its ticks changed is played open
+        loop for `gait_hold` cycles, so every phase of the variant gait recurs as it would
+        if the variant were the greedy gait.
+        """
         rng = self.rng_
+        if self.variant_ is not None and "table" in self.variant_:
+            return  # counted down tick by tick in act()
+        if self.gait_mode == "cycle":
+            if self.variant_ is None and rows and rng.random() < self.gait_prob:
+                self.variant_ = self._cycle_variant(rows)
+            return
         if self.variant_ is not None:
             self.variant_["cycles_left"] -= 1
             if self.variant_["cycles_left"] <= 0:
@@ -509,6 +571,19 @@ class LogicNetwork:
         level = others[int(rng.integers(len(others)))]
         self.variant_ = {"type": t, "phase": phase, "level": level, "cycles_left": self.gait_hold}
 
+    def _cycle_variant(self, rows: list[list[int]]) -> dict:
+        rng, L = self.rng_, self.vocabulary_.n_levels
+        groups = list(dict.fromkeys(self.groups_))
+        g = groups[int(rng.integers(len(groups)))]
+        k = int(rng.integers(len(rows)))
+        members = [i for i, gg in enumerate(self.groups_) if gg == g]
+        table = [list(r) for r in rows]
+        others = [lv for lv in range(L) if lv != table[k][members[0]]]
+        new = others[int(rng.integers(len(others)))]
+        for i in members:
+            table[k][i] = new
+        return {"type": g, "table": table, "pos": 0, "ticks": self.gait_hold * len(table)}
+
     # ------------------------------------------------------------------ checkpoints
     _PARAMS = (
         "pattern",
@@ -520,6 +595,8 @@ class LogicNetwork:
         "epsilon",
         "gait_prob",
         "gait_hold",
+        "gait_mode",
+        "greedy_fallback",
         "clock_group",
         "decide_on",
         "recent_records",
@@ -553,8 +630,11 @@ class LogicNetwork:
             "experience": exp_head,
             "rules": self.rules_.to_dict(),
             "n_cycles": self.n_cycles_,
-            "variant": None if v is None else {**v, "phase": list(v["phase"])},
+            "variant": None
+            if v is None
+            else {**v, **({"phase": list(v["phase"])} if "phase" in v else {})},
             "tick_obs": [[t, list(x)] for t, x in self._tick_obs.items()],
+            "tick_act": [[t, a] for t, a in self._tick_act.items()],
             "last_tick": self._last_tick,
             "rule_spans": self.rule_spans_,
         }
@@ -573,8 +653,11 @@ class LogicNetwork:
         self.rng_.bit_generator.state = state["rng"]
         self.n_cycles_ = int(state["n_cycles"])
         v = state["variant"]
-        self.variant_ = None if v is None else {**v, "phase": tuple(v["phase"])}
+        if v is not None and "phase" in v:
+            v = {**v, "phase": tuple(v["phase"])}
+        self.variant_ = v
         self._tick_obs = {int(t): tuple(x) for t, x in state["tick_obs"]}
+        self._tick_act = {int(t): list(a) for t, a in state.get("tick_act", [])}
         self._last_tick = state["last_tick"]
 
     # ------------------------------------------------------------------ explaining

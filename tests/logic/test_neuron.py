@@ -220,3 +220,37 @@ def test_clock_group_lets_module_1_explore_alone():
     assert (acts[:, 0] != acts[:, 2]).any(), "module 1 no longer moves with the other S"
     twin = LogicNetwork(**net.get_params())
     assert twin.clock_group and twin.groups_ == net.groups_
+
+
+def test_whole_cycle_variant_replays_the_closed_cycle_with_one_change():
+    net = LogicNetwork("SLSL", 3, gait_mode="cycle", gait_prob=1.0, gait_hold=2, random_state=1)
+    played = [net.act((t % 3, (t - 1) % 3), t) for t in range(1, 4)]
+    net.observe_cycle(1, 3, 0.01)
+    table = np.array(net.variant_["table"])
+    changed = np.argwhere(table != np.array(played))
+    assert len({r for r, _ in changed}) == 1, "one tick of the cycle changed"
+    group = net.variant_["type"]
+    assert {int(c) for _, c in changed} == {i for i, g in enumerate(net.groups_) if g == group}
+    replay = [net.act((0, 0), t) for t in range(4, 10)]  # 2 cycles of 3 ticks, open loop
+    assert np.array_equal(np.array(replay), np.vstack([table, table]))
+    assert net.decisions_[0].reason == "gait variant" and net.variant_ is None
+    with pytest.raises(ValueError, match="gait_mode"):
+        LogicNetwork(gait_mode="epoch")
+
+
+def test_greedy_fallback_where_no_rule_applies():
+    net = LogicNetwork("SL", 3, random_state=0)
+    for t in range(1, 40):  # one phase only: no rule narrower than the roots can win
+        s_level = t % 3
+        net.experience_.record(t, (0, 0), [s_level, 0])
+        net.experience_.assign_reward(t, t, 0.01 * (s_level == 2))
+    net.fit()
+    assert not net.rules_.accepted(), "only the root rules"
+    assert all(np.isnan(n.values((2, 2))).all() for n in net.neurons_)
+    # the most general rules decide: S "down" has the best mean, L has only "forward"
+    assert net.greedy_action((2, 2)).tolist() == [2, 0]
+    assert net.greedy_action((2, 2), default_level=-1).tolist() == [-1, -1]
+    rest = LogicNetwork("SL", 3, greedy_fallback="level0", random_state=0)
+    assert rest.greedy_action((2, 2)).tolist() == [0, 0]
+    with pytest.raises(ValueError, match="greedy_fallback"):
+        LogicNetwork(greedy_fallback="guess")
