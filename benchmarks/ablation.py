@@ -30,29 +30,26 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "shared output symbols": ({}, {"output_symbols": "shared"}),
     "exploration per neuron": ({}, {"exploration": "neuron"}),
     "exploration per type, no gait variants": ({}, {"exploration": "type"}),
+    "module 1 explores as its own group": ({}, {"clock_group": True}),
     "type predicates": ({}, {"type_predicates": True}),
     "welch t-test": ({}, {"test": "welch"}),
+    "record-level evidence (naive)": ({}, {"evidence": "record"}),
     "divisor = ticks": ({"reward_divisor": "ticks"}, {}),
     "capped cycles get 0": ({"capped_reward": "zero"}, {}),
+    "greedy rests where no rule applies": ({}, {"greedy_fallback": "level0"}),
+    "roots decide too": ({}, {"use_roots": True}),
+    "epsilon 0.02": ({}, {"epsilon": 0.02}),
+    "gait variants twice as often": ({}, {"gait_prob": 0.4}),
     "gait hold 2 cycles": ({}, {"gait_hold": 2}),
     "gait hold 8 cycles": ({}, {"gait_hold": 8}),
-    "gait variants twice as often": ({}, {"gait_prob": 0.4}),
-    "epsilon 0.02": ({}, {"epsilon": 0.02}),
-    "record-level evidence (naive)": ({}, {"evidence": "record"}),
-    "window 200 ticks": ({}, {"window": 1200}),
-    "window 400 ticks": ({}, {"window": 2400}),
-    "window 800 ticks": ({}, {"window": 4800}),
-    "roots decide too": ({}, {"use_roots": True}),
-    "module 1 explores as its own group": ({}, {"clock_group": True}),
-    "whole-cycle variants": ({}, {"gait_mode": "cycle"}),
-    "whole-cycle variants + decide on recent": ({}, {"gait_mode": "cycle", "decide_on": "recent"}),
-    "decide on recent records (24)": ({}, {"decide_on": "recent"}),
-    "decide on recent records (48)": ({}, {"decide_on": "recent", "recent_records": 48}),
-    "decide on recent (24) + gait hold 8": ({}, {"decide_on": "recent", "gait_hold": 8}),
-    "clock group + gait hold 8": ({}, {"clock_group": True, "gait_hold": 8}),
     "gait hold 12 cycles": ({}, {"gait_hold": 12}),
-    "gait hold 16 cycles": ({}, {"gait_hold": 16}),
-    "gait hold 8 + window 800 ticks": ({}, {"gait_hold": 8, "window": 4800}),
+    "window 200 ticks": ({}, {"window": 1200}),
+    "window 800 ticks": ({}, {"window": 4800}),
+    "decide on recent records (24)": ({}, {"decide_on": "recent"}),
+    "decide on recent (24) + gait hold 8": ({}, {"decide_on": "recent", "gait_hold": 8}),
+    "whole-cycle variants": ({}, {"gait_mode": "cycle"}),
+    "whole-cycle variants, hold 8": ({}, {"gait_mode": "cycle", "gait_hold": 8}),
+    "whole-cycle variants + decide on recent": ({}, {"gait_mode": "cycle", "decide_on": "recent"}),
 }
 
 
@@ -139,8 +136,28 @@ def main(argv: list[str] | None = None) -> dict:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"wrote {out}")
+    out.with_suffix(".md").write_text(markdown(result))
+    print(f"wrote {out} and {out.with_suffix('.md')}")
     return result
+
+
+def markdown(result: dict) -> str:
+    """The ablation table in markdown."""
+    lines = [
+        f"{result['pattern']} on {result['sim']}, {result['ticks']} ticks, "
+        f"{len(result['seeds'])} seeds ({result['seeds'][0]}–{result['seeds'][-1]}); greedy "
+        "speed from rest as a fraction of the oracle",
+        "",
+        "| variant | median [q25, q75] | seeds ≥ 85% | median ticks to 85% | controller ms/tick |",
+        "|---|---|---|---|---|",
+    ]
+    for t in result["table"]:
+        tt = "—" if t["median_ticks_to_85pct"] is None else f"{t['median_ticks_to_85pct']:.0f}"
+        lines.append(
+            f"| {t['variant']} | {t['median_fraction']:.2f} [{t['q25']:.2f}, {t['q75']:.2f}] "
+            f"| {t['seeds_at_85pct']}/{t['seeds']} | {tt} | {t['controller_ms_per_tick']:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -68,10 +68,10 @@ def gait_diagram(levels: np.ndarray, spec: RobotSpec, *, ax=None, title: str | N
     """Each module's commanded level over ticks (rows: modules, front at the top)."""
     levels = np.asarray(levels)
     ticks, n = levels.shape
-    fig, ax = _axes(ax, (7, 0.45 * n + 1.2))
+    fig, ax = _axes(ax, (7, 0.55 * n + 1.2))
     top = spec.n_levels - 1
     for i, typ in enumerate(spec.pattern):
-        base = (n - 1 - i) * 1.3
+        base = (n - 1 - i) * 1.6
         y = base + levels[:, i] / max(top, 1)
         ax.step(np.arange(ticks + 1), np.append(y, y[-1]), where="post", color=TYPE_COLORS[typ])
         names = spec.level_names(typ)
