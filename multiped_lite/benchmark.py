@@ -123,6 +123,7 @@ def run_benchmark(
     for sim in sims:
         for method in methods:
             budget = ticks if method.startswith("spi") else ticks * baseline_factor
+            # the baselines' longer curves are measured 4x less densely (relative to budget)
             every = eval_every if method.startswith("spi") else eval_every * baseline_factor // 4
             for p in patterns:
                 if method == "q-joint" and 3 ** len(p) > 4096:
