@@ -133,7 +133,9 @@ def reproduce(
         "wall_s": None,
     }
     if out is not None:
-        _write_artefacts(Path(out), summary, res, net, best, spec, sim, env_opts, animate)
+        _write_artefacts(
+            Path(out), summary, res, net, best, spec, sim, env_opts, final.period, animate
+        )
     summary["wall_s"] = time.perf_counter() - t0
     if out is not None:
         (Path(out) / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -142,10 +144,12 @@ def reproduce(
     return summary
 
 
-def _write_artefacts(out: Path, summary, res, net, best, spec, sim, env_opts, animate) -> None:
+def _write_artefacts(
+    out: Path, summary, res, net, best, spec, sim, env_opts, period, animate
+) -> None:
     from multiped_lite import plots
     from multiped_lite.env import make_env
-    from multiped_lite.policy import evaluate, rollout
+    from multiped_lite.policy import rollout
 
     out.mkdir(parents=True, exist_ok=True)
     narrow = re.compile(r"(^|[\s(,])i=\d|type\(i\)")  # a neuron or type predicate
@@ -160,7 +164,7 @@ def _write_artefacts(out: Path, summary, res, net, best, spec, sim, env_opts, an
     )
     plots.save(fig, out / "learning_curve.png")
     renv = make_env(sim, spec=spec, render_mode="rgb_array", **env_opts)
-    period = max(1, evaluate(renv, net.greedy_action).period)
+    period = max(1, period)
     show = 12 + 3 * period  # warm-up, then three learned cycles
     levels, _, frames = rollout(renv, net.greedy_action, show, record=True)
     fig = plots.gait_diagram(levels[-3 * period :], spec, title="learned gait (greedy), 3 cycles")

@@ -22,7 +22,7 @@ number of its periods, in body lengths per simulated second.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -98,12 +98,7 @@ class PolicySpeed:
     period: int
 
     def to_dict(self) -> dict:
-        return {
-            "bl_per_s": self.bl_per_s,
-            "forward_m": self.forward_m,
-            "ticks": self.ticks,
-            "period": self.period,
-        }
+        return asdict(self)
 
 
 def evaluate(env, policy, *, warmup: int = 12, min_ticks: int = 24, seed: int = 0) -> PolicySpeed:

@@ -73,11 +73,10 @@ def evolve(
         return v
 
     parents = [rng.integers(0, k, (period, n)) for _ in range(mu)]
-    scores = []
     for p in parents:
         if used >= budget_ticks:
             break
-        scores.append(fitness(p))
+        fitness(p)
     while used < budget_ticks:
         children, child_scores = [], []
         for _ in range(lam):
