@@ -50,6 +50,10 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "whole-cycle variants": ({}, {"gait_mode": "cycle"}),
     "whole-cycle variants, hold 8": ({}, {"gait_mode": "cycle", "gait_hold": 8}),
     "whole-cycle variants + decide on recent": ({}, {"gait_mode": "cycle", "decide_on": "recent"}),
+    "variants by type or module": ({}, {"variant_scope": "both"}),
+    "variants by module only": ({}, {"variant_scope": "module"}),
+    "variants by type or module + recent": ({}, {"variant_scope": "both", "decide_on": "recent"}),
+    "variants by type or module + hold 8": ({}, {"variant_scope": "both", "gait_hold": 8}),
 }
 
 
@@ -85,11 +89,11 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--first-seed", type=int, default=100, help="seeds not used while tuning")
     ap.add_argument("--ticks", type=int, default=1500)
-    ap.add_argument("--only", default="", help="comma-separated variant names")
+    ap.add_argument("--only", default="", help="variant names separated by |")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "ablation.json"))
     args = ap.parse_args(argv)
-    names = [n for n in args.only.split(",") if n] or list(ABLATIONS)
+    names = [n for n in args.only.split("|") if n] or list(ABLATIONS)
     for n in names:
         if n not in ABLATIONS:
             raise SystemExit(f"unknown variant {n!r}: {', '.join(ABLATIONS)}")

@@ -6,7 +6,8 @@ and state — and the arrays: the run's history so far and the controller's arra
 physics is not serialized: on resume the environment is rebuilt from the seed and the
 recorded actions are replayed (both simulators are bitwise deterministic); the replay is
 checked against the recorded inputs, so a simulator that does not reproduce the run is
-reported instead of silently diverging.
+reported instead of silently diverging. A fault schedule (``train(..., faults_at=...)``) is
+recorded with the run and re-applied at the same ticks during the replay and after it.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
         "tick": int(tick),
         "total_ticks": res.ticks,
         "eval_every": loop.eval_every,
+        "faults_at": {str(t): f for t, f in res.faults_at.items()},
         "controller": {"class": name, "params": ctl.get_params(), "state": state},
         "cycles": res.cycles,
         "greedy": res.greedy,
@@ -106,13 +108,14 @@ def resume(path: str | os.PathLike, *, progress: bool | None = None, eval_env=No
     """Continue a checkpointed run to its total ticks; returns the whole `TrainResult`."""
     from multiped_lite.env import make_env
     from multiped_lite.robot import RobotSpec
-    from multiped_lite.train import TrainResult, _Loop
+    from multiped_lite.train import TrainResult, _Loop, check_schedule
 
     header, arrays = read_checkpoint(path)
     try:
         spec = RobotSpec.from_dict(header["spec"])
         cinfo = header["controller"]
         module = CONTROLLERS[cinfo["class"]]
+        schedule = check_schedule(header.get("faults_at") or {}, spec, header["total_ticks"])
     except (KeyError, TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: bad checkpoint contents: {e}") from None
     env = make_env(header["sim"], spec=spec, **header["env_options"])
@@ -136,10 +139,13 @@ def resume(path: str | os.PathLike, *, progress: bool | None = None, eval_env=No
         sim_s=header["sim_s"],
         tick_s=spec.tick_s,
         body_length_m=spec.body_length_m,
+        faults_at=schedule,
     )
     for k in ("obs", "actions", "progress_m", "forward_m"):
         getattr(res, k)[:tick] = arrays[k]
     obs, _ = env.reset(seed=header["seed"])
+    if 0 in schedule:
+        env.unwrapped.set_faults(schedule[0])
     for t in range(tick):  # rebuild the physics by replaying the recorded actions
         if not np.array_equal(obs, res.obs[t]):
             raise CheckpointError(
@@ -152,5 +158,8 @@ def resume(path: str | os.PathLike, *, progress: bool | None = None, eval_env=No
                 f"{path}: replaying the recorded actions moves the robot differently at tick "
                 f"{t + 1}; the simulator does not reproduce this run"
             )
+        if t + 1 in schedule:
+            env.unwrapped.set_faults(schedule[t + 1])
     loop = _Loop(env, controller, res, header["eval_every"], eval_env, None, None)
+    loop.sync_eval_faults(tick)
     return loop.run(obs, tick + 1, progress)

@@ -5,6 +5,8 @@
     multiped-lite reproduce [--sim lite|bullet] [--pattern SLSLSL] [--ticks N] [--seed N]
                             [--variant kit|paper] [--out DIR]
     multiped-lite benchmark [--sims ..] [--methods ..] [--patterns ..] [--seeds N] [--out DIR]
+    multiped-lite adapt [--sim lite|bullet] [--pattern SLSLSL] [--fault reverse:4] [--at TICK]
+                        [--ticks N] [--seed N] [--out DIR]
 
 Errors (an unknown simulator or gait, a bad number, a bad pattern) exit with status 2 and
 a one-line message, never a traceback.
@@ -76,7 +78,74 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--baseline-factor", type=_positive_int, default=20, help="baselines' budget")
     b.add_argument("--workers", type=_positive_int, default=None, help="parallel processes")
     b.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
+    a = sub.add_parser("adapt", help="learn, break a module during the run, measure recovery")
+    a.add_argument("--sim", default="lite", help="simulator: lite (2.5D, fast) or bullet (3D)")
+    a.add_argument("--pattern", default="SLSLSL", help="module types front to back")
+    a.add_argument("--fault", default="reverse:4", help="e.g. reverse:4, stuck:3:0, friction:0.3")
+    a.add_argument("--at", type=_int, default=1500, help="the fault acts after this tick")
+    a.add_argument("--ticks", type=_positive_int, default=3000, help="training ticks in all")
+    a.add_argument("--seed", type=_int, default=0, help="seed of the run")
+    a.add_argument("--variant", default="kit", help="kit (what learns) or paper (literal)")
+    a.add_argument("--out", type=Path, default=Path("out/adapt"), help="output folder")
     return ap
+
+
+def cmd_adapt(args: argparse.Namespace) -> int:
+    from multiped_lite.adapt import adapt
+    from multiped_lite.env import SIMULATORS
+    from multiped_lite.experiment import VARIANTS
+    from multiped_lite.faults import check_faults
+    from multiped_lite.robot import RobotSpec
+
+    if args.sim not in SIMULATORS:
+        raise CliError(f"unknown simulator {args.sim!r}: use one of {', '.join(SIMULATORS)}")
+    if args.variant not in VARIANTS:
+        raise CliError(f"unknown variant {args.variant!r}: use one of {', '.join(VARIANTS)}")
+    try:
+        spec = RobotSpec(pattern=args.pattern)
+        faults = check_faults(args.fault, spec)
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if args.at < 0:
+        raise CliError(f"--at {args.at} must be >= 0 (the fault acts after that tick)")
+    if args.at >= args.ticks:
+        raise CliError(f"--at {args.at} must be less than --ticks {args.ticks}")
+    if not faults:
+        raise CliError("--fault is empty: give a fault such as reverse:4")
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out {args.out} exists and is not a folder")
+    print(
+        f"adapting on {args.sim} ({spec.pattern}, fault {args.fault} after tick {args.at} of "
+        f"{args.ticks}, seed {args.seed}) ..."
+    )
+    s = adapt(
+        args.sim,
+        spec.pattern,
+        faults,
+        args.at,
+        args.ticks,
+        args.seed,
+        variant=args.variant,
+        out=args.out,
+    )
+
+    def pct(x):
+        return "n/a" if x is None else f"{x:.0%}"
+
+    rec = s["recovery_ticks"]
+    print(
+        f"oracle healthy {s['oracle_healthy_bl_per_s']:.4f} BL/s, faulty "
+        f"{s['oracle_faulty_bl_per_s']:.4f} BL/s; greedy before the fault "
+        f"{pct(s['fraction_before'])} of healthy, just after {pct(s['fraction_just_after'])}, "
+        f"final {pct(s['fraction_after'])} of faulty"
+    )
+    print(
+        ("not recovered to 85%" if rec is None else f"recovered to 85% in {rec} ticks")
+        + f"; rules after the fault: {s['specific_rules_for_fault_module']} naming the faulty "
+        f"module, {s['specific_rules_elsewhere']} naming others, {s['rules_after_fault']}"
+    )
+    print(f"wrote {args.out}/ (summary.json, adaptation.png, rules.md)")
+    return 0
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
@@ -201,7 +270,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        commands = {"walk": cmd_walk, "reproduce": cmd_reproduce, "benchmark": cmd_benchmark}
+        commands = {
+            "walk": cmd_walk,
+            "reproduce": cmd_reproduce,
+            "benchmark": cmd_benchmark,
+            "adapt": cmd_adapt,
+        }
         return commands[args.command](args)
     except CliError as e:
         print(f"multiped-lite: error: {e}", file=sys.stderr)

@@ -11,7 +11,13 @@
 
 Every `eval_every` ticks the controller's greedy policy (``controller.greedy_action``) is
 run on a separate copy of the environment and its steady speed recorded; that measuring
-costs the learner nothing. The result keeps the per-tick history, the closed cycles, the
+costs the learner nothing.
+
+A **fault schedule** ``faults_at={tick: faults}`` changes the robot during the run: after
+tick ``tick`` (0: before the first) the training robot *and* the greedy-evaluation robot
+get those faults (``[]`` repairs it); the greedy speed measured at ``tick`` is the last one
+before the change. Checkpoints record the schedule, so a resume is bitwise the same run
+across the change. The result keeps the per-tick history, the closed cycles, the
 greedy-speed curve, when each rule was first accepted (for controllers that have rules)
 and the time spent in the controller and the simulator.
 """
@@ -41,6 +47,7 @@ class TrainResult:
     cycles: list[dict] = field(default_factory=list)
     greedy: list[tuple[int, float]] = field(default_factory=list)  # (tick, BL/s)
     rules_first_seen: dict[str, int] = field(default_factory=dict)
+    faults_at: dict[int, list[str]] = field(default_factory=dict)  # the fault schedule
     controller_s: float = 0.0
     sim_s: float = 0.0
     tick_s: float = 0.25
@@ -91,14 +98,17 @@ def train(
     progress: bool | None = None,
     checkpoint_path=None,
     checkpoint_every: int | None = None,
+    faults_at: dict | None = None,
 ) -> TrainResult:
     """Run `controller` on `env` for `ticks` ticks, learning online (see the module doc).
 
     With `checkpoint_path` and `checkpoint_every`, a checkpoint is written every that many
     ticks; `multiped_lite.checkpoint.resume` continues it bitwise as if uninterrupted.
+    `faults_at` ``{tick: ["reverse:4", ...]}``: the fault schedule (module doc).
     """
     if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
         raise ValueError(f"ticks={ticks!r} must be a positive integer")
+    schedule = check_schedule(faults_at, env.unwrapped.robot, ticks)
     if checkpoint_every is not None and (checkpoint_path is None or checkpoint_every < 1):
         raise ValueError("checkpoint_every needs a checkpoint_path and must be >= 1")
     base = env.unwrapped
@@ -114,10 +124,35 @@ def train(
         forward_m=np.zeros(ticks),
         tick_s=spec.tick_s,
         body_length_m=spec.body_length_m,
+        faults_at=schedule,
     )
     obs, _ = env.reset(seed=seed)
     loop = _Loop(env, controller, res, eval_every, eval_env, checkpoint_path, checkpoint_every)
+    loop.switch_faults(0)
     return loop.run(obs, 1, progress)
+
+
+def check_schedule(faults_at: dict | None, spec, ticks: int) -> dict[int, list[str]]:
+    """A fault schedule ``{tick: faults}`` checked against the robot and the run's length,
+    as ``{tick: [fault strings]}`` sorted by tick (a bad entry raises ValueError)."""
+    from multiped_lite.faults import check_faults
+
+    if faults_at is None:
+        return {}
+    if not isinstance(faults_at, dict):
+        raise ValueError(f"faults_at must be a dict {{tick: faults}}, got {faults_at!r}")
+    out = {}
+    for t, faults in faults_at.items():
+        if isinstance(t, str) and t.strip().isdigit():
+            t = int(t)  # from JSON
+        if isinstance(t, bool) or not isinstance(t, int | np.integer):
+            raise ValueError(f"faults_at: tick {t!r} must be an integer")
+        if not 0 <= t < ticks:
+            raise ValueError(
+                f"faults_at: tick {t} is outside the run (0..{ticks - 1} for {ticks} ticks)"
+            )
+        out[int(t)] = [str(f) for f in check_faults(faults, spec)]
+    return dict(sorted(out.items()))
 
 
 class _Loop:
@@ -134,6 +169,23 @@ class _Loop:
             eval_env = make_env(base.sim_name, spec=base.robot, **base.options)
         self.eval_env = eval_env
         self.ckpt_path, self.ckpt_every = ckpt_path, ckpt_every
+
+    def switch_faults(self, tick: int) -> None:
+        """Apply the schedule's change after `tick` to the training and evaluation robots."""
+        faults = self.res.faults_at.get(tick)
+        if faults is None:
+            return
+        self.env.unwrapped.set_faults(faults)
+        if self.eval_env is not None:
+            self.eval_env.unwrapped.set_faults(faults, persist=True)  # it resets per measure
+
+    def sync_eval_faults(self, tick: int) -> None:
+        """Give the evaluation robot the faults in force after `tick` (on resume)."""
+        if self.eval_env is None:
+            return
+        past = [t for t in self.res.faults_at if t <= tick]
+        if past:
+            self.eval_env.unwrapped.set_faults(self.res.faults_at[max(past)], persist=True)
 
     def run(self, obs, start: int, progress: bool | None) -> TrainResult:
         env, controller, res = self.env, self.controller, self.res
@@ -160,6 +212,8 @@ class _Loop:
             if self.greedy_fn is not None and self.eval_every:
                 if t % self.eval_every == 0 or t == res.ticks:
                     res.greedy.append((t, evaluate(self.eval_env, self.greedy_fn).bl_per_s))
+            if res.faults_at:
+                self.switch_faults(t)
             if self.ckpt_every and t % self.ckpt_every == 0 and t < res.ticks:
                 from multiped_lite.checkpoint import save_checkpoint
 

@@ -3,7 +3,8 @@ contrasts with: every evaluation of every population member costs simulated tick
 
 A genome is a table of levels (period, modules), played open loop. Fitness is its speed in
 body lengths per second over `eval_cycles` cycles after one warm-up cycle; every tick of
-every evaluation counts against the budget.
+every evaluation counts against the budget. ``evolve(..., parents=...)`` continues from a
+population (e.g. the last one before a fault, on the faulty robot: `EvolutionResult.parents`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ class EvolutionResult:
     ticks_used: int
     evaluations: int
     curve: list[tuple[int, float]] = field(default_factory=list)
+    parents: list[np.ndarray] = field(default_factory=list)  # the last population
 
 
 def play_speed(env, table: np.ndarray, eval_cycles: int, seed: int = 0) -> tuple[float, int]:
@@ -50,12 +52,20 @@ def evolve(
     eval_cycles: int = 2,
     mutation_rate: float | None = None,
     seed: int = 0,
+    parents: list[np.ndarray] | None = None,
 ) -> EvolutionResult:
-    """Run a (μ, λ)-ES until `budget_ticks` simulated ticks are used."""
+    """Run a (μ, λ)-ES until `budget_ticks` simulated ticks are used (from random tables, or
+    from `parents`, which are evaluated again first: the robot may have changed)."""
     spec = env.unwrapped.robot
     k, n = spec.n_levels, spec.n_modules
     if mu < 1 or lam < mu:
         raise ValueError(f"need 1 <= mu <= lam, got mu={mu}, lam={lam}")
+    if parents is not None:
+        parents = [np.asarray(p, dtype=np.int64) for p in parents]
+        if not parents or any(p.shape != (period, n) for p in parents):
+            raise ValueError(f"parents must be tables of shape ({period}, {n})")
+        if any(p.min() < 0 or p.max() >= k for p in parents):
+            raise ValueError(f"parent tables need levels in 0..{k - 1}")
     rng = np.random.default_rng(seed)
     rate = mutation_rate if mutation_rate is not None else 1.5 / (period * n)
     used, evals = 0, 0
@@ -72,7 +82,8 @@ def evolve(
         curve.append((used, float(best_v)))
         return v
 
-    parents = [rng.integers(0, k, (period, n)) for _ in range(mu)]
+    if parents is None:
+        parents = [rng.integers(0, k, (period, n)) for _ in range(mu)]
     for p in parents:
         if used >= budget_ticks:
             break
@@ -92,4 +103,4 @@ def evolve(
         if len(children) >= mu:
             order = np.argsort(-np.array(child_scores), kind="stable")[:mu]
             parents = [children[i] for i in order]
-    return EvolutionResult(best_t, float(best_v), used, evals, curve)
+    return EvolutionResult(best_t, float(best_v), used, evals, curve, [p.copy() for p in parents])

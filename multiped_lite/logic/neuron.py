@@ -32,6 +32,7 @@ EXPLORATION = ("neuron", "type", "gait")
 DECIDE_ON = ("estimate", "recent")
 GAIT_MODES = ("phase", "cycle")
 GREEDY_FALLBACKS = ("roots", "level0")
+VARIANT_SCOPES = ("type", "module", "both")
 
 
 @dataclass(frozen=True)
@@ -255,6 +256,7 @@ class LogicNetwork:
         gait_prob: float = 0.2,
         gait_hold: int = 4,
         gait_mode: str = "phase",
+        variant_scope: str = "type",
         greedy_fallback: str = "roots",
         clock_group: bool = False,
         decide_on: str = "estimate",
@@ -286,6 +288,11 @@ class LogicNetwork:
         if gait_mode not in GAIT_MODES:
             raise ValueError(f"gait_mode must be one of {GAIT_MODES}, got {gait_mode!r}")
         self.gait_mode = gait_mode
+        if variant_scope not in VARIANT_SCOPES:
+            raise ValueError(
+                f"variant_scope must be one of {VARIANT_SCOPES}, got {variant_scope!r}"
+            )
+        self.variant_scope = variant_scope
         if greedy_fallback not in GREEDY_FALLBACKS:
             raise ValueError(
                 f"greedy_fallback must be one of {GREEDY_FALLBACKS}, got {greedy_fallback!r}"
@@ -493,7 +500,7 @@ class LogicNetwork:
             for d in greedy:
                 t = self.groups_[d.neuron]
                 explore, lv = draws[t]
-                if v is not None and v["type"] == t and v["phase"] == x:
+                if v is not None and d.neuron in v["members"] and v["phase"] == x:
                     d = _replace(d, v["level"], voc, "gait variant")
                 elif d.reason == "no rule" or explore:
                     d = _replace(d, lv, voc, "explore" if d.reason == "rule" else "no rule")
@@ -562,21 +569,37 @@ class LogicNetwork:
         if not phases or rng.random() >= self.gait_prob:
             return
         voc = self.vocabulary_
-        groups = list(dict.fromkeys(self.groups_))
-        t = groups[int(rng.integers(len(groups)))]
+        label, members = self._variant_members()
         phase = phases[int(rng.integers(len(phases)))]
-        first = self.groups_.index(t)
-        greedy = self.neurons_[first].greedy(phase).level
+        greedy = self.neurons_[members[0]].greedy(phase).level
         others = [lv for lv in range(voc.n_levels) if lv != greedy]
         level = others[int(rng.integers(len(others)))]
-        self.variant_ = {"type": t, "phase": phase, "level": level, "cycles_left": self.gait_hold}
+        self.variant_ = {
+            "type": label,
+            "members": members,
+            "phase": phase,
+            "level": level,
+            "cycles_left": self.gait_hold,
+        }
+
+    def _variant_members(self) -> tuple[str, list[int]]:
+        """Who plays the next gait variant: one exploration group (a module type) or, with
+        ``variant_scope`` "module" (or "both", half of the time), one module alone."""
+        rng = self.rng_
+        scope = self.variant_scope
+        if scope == "both":
+            scope = "type" if rng.random() < 0.5 else "module"
+        if scope == "module":
+            j = int(rng.integers(self.n_neurons))
+            return f"module {j + 1}", [j]
+        groups = list(dict.fromkeys(self.groups_))
+        g = groups[int(rng.integers(len(groups)))]
+        return g, [i for i, gg in enumerate(self.groups_) if gg == g]
 
     def _cycle_variant(self, rows: list[list[int]]) -> dict:
         rng, L = self.rng_, self.vocabulary_.n_levels
-        groups = list(dict.fromkeys(self.groups_))
-        g = groups[int(rng.integers(len(groups)))]
+        g, members = self._variant_members()
         k = int(rng.integers(len(rows)))
-        members = [i for i, gg in enumerate(self.groups_) if gg == g]
         table = [list(r) for r in rows]
         others = [lv for lv in range(L) if lv != table[k][members[0]]]
         new = others[int(rng.integers(len(others)))]
@@ -596,6 +619,7 @@ class LogicNetwork:
         "gait_prob",
         "gait_hold",
         "gait_mode",
+        "variant_scope",
         "greedy_fallback",
         "clock_group",
         "decide_on",

@@ -1,0 +1,197 @@
+"""Recovery from a fault during the run: SPI vs the baselines, seeds × fault kinds (lite model).
+
+    python benchmarks/adapt.py [--seeds 10] [--first-seed 0] [--faults reverse:4,...]
+                               [--methods spi,q-independent,evolution,evolution-restart]
+                               [--at 1500] [--after 1500] [--baseline-factor 10]
+                               [--spi-config NAME=JSON ...] [--workers 2]
+                               [--out benchmarks/results/adapt]
+
+Every run learns on the healthy robot, the fault switches on after `at` ticks and learning
+continues for `after` ticks (`multiped_lite.adapt.run_method`). SPI gets `at` + `after`
+ticks; the baselines `baseline-factor` times both (every simulated tick counts, as in
+`multiped_lite.benchmark`; they are measured `baseline-factor`/4 times less densely).
+Recovery (`multiped_lite.adapt.recovery_metrics`): the ticks from the fault until the
+greedy speed is back and stays at >= 85% of the faulty robot's oracle. Writes OUT.json
+(every run) and OUT.md (the table). ``--spi-config name='{"window": 3000}'`` adds an SPI
+row with those `LogicNetwork` parameters changed from the kit's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from multiped_lite.adapt import METHODS, recovery_metrics, run_method
+from multiped_lite.baselines.oracle import oracle
+from multiped_lite.experiment import VARIANTS, make_network  # imported before the workers fork
+from multiped_lite.robot import RobotSpec
+
+FAULTS = ("reverse:4", "stuck:4:0", "amplitude:4:0.5", "friction:0.3")
+WITHIN = 1000  # the issue's target: recovered within this many ticks of the fault
+
+
+def _job(name, method, overrides, sim, pattern, fault, at, ticks, seed, every):
+    row = run_method(method, sim, pattern, fault, at, ticks, seed, every, overrides)
+    row["method"] = name
+    return row
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """Per (fault, method): medians over seeds and how many seeds recover."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["fault"], r["method"]), []).append(r)
+    out = []
+    for (fault, method), rs in sorted(groups.items()):
+        rs = sorted(rs, key=lambda r: r["seed"])
+
+        def med(key, rs=rs):
+            v = np.array([np.nan if r[key] is None else r[key] for r in rs], dtype=float)
+            return None if np.all(np.isnan(v)) else float(np.nanmedian(v))
+
+        rec = [r["recovery_ticks"] for r in rs if r["recovery_ticks"] is not None]
+        s = {
+            "fault": fault,
+            "method": method,
+            "seeds": len(rs),
+            "at": rs[0]["at"],
+            "after": rs[0]["ticks"] - rs[0]["at"],
+            "fraction_before_median": med("fraction_before"),
+            "fraction_just_after_median": med("fraction_just_after"),
+            "fraction_after_median": med("fraction_after"),
+            "seeds_recovered": len(rec),
+            "seeds_recovered_within_1000": sum(1 for t in rec if t <= WITHIN),
+            "recovery_ticks_median": float(np.median(rec)) if rec else None,
+        }
+        if "specific_rules_for_fault_module" in rs[0]:
+            s["fault_module_rules_median"] = med("specific_rules_for_fault_module")
+            s["elsewhere_rules_median"] = med("specific_rules_elsewhere")
+            s["seeds_with_fault_module_rules"] = sum(
+                1 for r in rs if r["specific_rules_for_fault_module"] > 0
+            )
+        out.append(s)
+    return out
+
+
+def markdown_table(summary: list[dict]) -> str:
+    def f(x, fmt="{:.2f}"):
+        return "—" if x is None else fmt.format(x)
+
+    lines = [
+        "| fault | method | seeds | ticks before / after the fault | before (of healthy oracle) "
+        "| just after | final (of faulty oracle) | seeds recovered | within 1000 ticks "
+        "| median recovery ticks | new rules naming the faulty module / others (median) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summary:
+        rules = "—"
+        if "fault_module_rules_median" in s:
+            rules = (
+                f"{f(s['fault_module_rules_median'], '{:.0f}')} / "
+                f"{f(s['elsewhere_rules_median'], '{:.0f}')} "
+                f"({s['seeds_with_fault_module_rules']}/{s['seeds']} seeds with any)"
+            )
+        lines.append(
+            f"| {s['fault']} | {s['method']} | {s['seeds']} | {s['at']} / {s['after']} "
+            f"| {f(s['fraction_before_median'])} | {f(s['fraction_just_after_median'])} "
+            f"| {f(s['fraction_after_median'])} | {s['seeds_recovered']}/{s['seeds']} "
+            f"| {s['seeds_recovered_within_1000']}/{s['seeds']} "
+            f"| {f(s['recovery_ticks_median'], '{:.0f}')} | {rules} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sim", default="lite")
+    ap.add_argument("--pattern", default="SLSLSL")
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--faults", default=",".join(FAULTS))
+    ap.add_argument("--methods", default="spi,q-independent,evolution,evolution-restart")
+    ap.add_argument("--spi-config", action="append", default=[], metavar="NAME=JSON")
+    ap.add_argument("--at", type=int, default=1500)
+    ap.add_argument("--after", type=int, default=1500)
+    ap.add_argument("--baseline-factor", type=int, default=10)
+    ap.add_argument("--eval-every", type=int, default=50)
+    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt"))
+    args = ap.parse_args(argv)
+    spec = RobotSpec(pattern=args.pattern)
+    faults = [f for f in args.faults.split(",") if f]
+    methods = [m for m in args.methods.split(",") if m]
+    for m in methods:
+        if m not in METHODS:
+            ap.error(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
+    configs = [(m, m, None) for m in methods]
+    for item in args.spi_config:
+        name, _, text = item.partition("=")
+        try:
+            configs.append((name, "spi", json.loads(text)))
+        except ValueError as e:
+            ap.error(f"--spi-config {item!r}: not JSON: {e}")
+    healthy = oracle(args.sim, spec).bl_per_s
+    faulty = {f: oracle(args.sim, spec, faults=[f]).bl_per_s for f in faults}
+    jobs = []
+    for fault in faults:
+        for name, method, overrides in configs:
+            k = 1 if method == "spi" else args.baseline_factor
+            every = args.eval_every if k == 1 else max(1, args.eval_every * k // 4)
+            at, ticks = args.at * k, (args.at + args.after) * k
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
+                jobs.append((name, method, overrides, args.sim, args.pattern, fault, at, ticks))
+                jobs[-1] += (seed, every)
+    t0, rows = time.perf_counter(), []
+    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+        futures = [pool.submit(_job, *j) for j in jobs]
+        for k, fut in enumerate(as_completed(futures), 1):
+            r = fut.result()
+            r.update(recovery_metrics(r["curve"], r["at"], healthy, faulty[r["fault"]]))
+            rows.append(r)
+            print(
+                f"[{k}/{len(jobs)} {time.perf_counter() - t0:.0f}s] {r['fault']} {r['method']} "
+                f"seed {r['seed']}: before {r['fraction_before']}, after "
+                f"{r['fraction_after']}, recovery {r['recovery_ticks']}",
+                flush=True,
+            )
+    rows.sort(key=lambda r: (r["fault"], r["method"], r["seed"]))
+    summary = summarize(rows)
+    result = {
+        "sim": args.sim,
+        "pattern": args.pattern,
+        "seeds": list(range(args.first_seed, args.first_seed + args.seeds)),
+        "at": args.at,
+        "after": args.after,
+        "baseline_factor": args.baseline_factor,
+        "threshold": 0.85,
+        "oracle_healthy_bl_per_s": healthy,
+        "oracle_faulty_bl_per_s": faulty,
+        "spi_configs": {n: o for n, m, o in configs if m == "spi"},
+        "kit": {"env": VARIANTS["kit"]["env"], "net": make_network(spec, "kit", 0).get_params()},
+        "wall_s": time.perf_counter() - t0,
+        "summary": summary,
+        "runs": rows,
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.with_suffix(".json").write_text(json.dumps(result, indent=1) + "\n")
+    head = (
+        f"Fault after {args.at} ticks of learning on the healthy robot, then {args.after} more "
+        f"({args.sim}, {args.pattern}, seeds {result['seeds'][0]}–{result['seeds'][-1]}; "
+        f"baselines {args.baseline_factor}x both budgets). Oracle healthy {healthy:.4f} BL/s; "
+        + ", ".join(f"{f} {v:.4f}" for f, v in faulty.items())
+        + ". Recovered: greedy speed back and staying at >= 85% of the faulty oracle.\n\n"
+    )
+    md = head + markdown_table(summary)
+    args.out.with_suffix(".md").write_text(md)
+    print(md, end="")
+    print(f"wrote {args.out.with_suffix('.json')} and .md in {result['wall_s']:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,79 @@
+"""Adaptation against the PyBullet model: a reversed motor on an L module during the run."""
+
+import numpy as np
+import pytest
+
+from multiped_lite import RobotSpec, make_env
+from multiped_lite.adapt import adapt
+from multiped_lite.gaits import gait_table
+from multiped_lite.policy import TablePolicy, evaluate
+from multiped_lite.train import train
+
+SPEC = RobotSpec()
+FAULT = "reverse:4"  # module 4 is an L module of SLSLSL
+
+
+def _walk(mirror_module: int | None = None) -> TablePolicy:
+    """The hand walk; with `mirror_module`, that module plays its levels mirrored."""
+    g = gait_table("walk", SPEC).copy()
+    if mirror_module is not None:
+        g[:, mirror_module - 1] = SPEC.n_levels - 1 - g[:, mirror_module - 1]
+    return TablePolicy.from_gait(g, SPEC.n_levels)
+
+
+class _Walker:
+    def __init__(self):
+        self.pi = _walk()
+
+    def act(self, obs, tick):
+        return self.pi(obs)
+
+    def greedy_action(self, obs):
+        return self.pi(obs)
+
+    def observe_cycle(self, **cycle):
+        pass
+
+
+def test_the_fault_switches_on_in_3d_during_the_run():
+    w = _Walker()
+    res = train(make_env("bullet"), w, 100, eval_every=50, faults_at={50: [FAULT]})
+    healthy = evaluate(make_env("bullet"), w.pi).bl_per_s
+    faulty = evaluate(make_env("bullet", faults=[FAULT]), w.pi).bl_per_s
+    assert faulty < 0.8 * healthy
+    assert res.greedy == [(50, healthy), (100, faulty)]
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason=(
+        "measured with the kit learner, seed 0, target = the walk with module 4 mirrored: "
+        "300+300 ticks (this test) ends at 0.00 of the target, 13 new general rules, none "
+        "naming a module; 500+500: 0.61, 7 general, none naming a module; 750+750: 0.61, "
+        "3 general, none naming a module; never recovered. The kit explores per module "
+        "type, so module 4 never acts apart from modules 2 and 6 and an i=4 rule cannot "
+        "beat the shared ones."
+    ),
+)
+def test_reversed_l_motor_recovers_with_rules_for_that_module_only():
+    # target: the walk with module 4 mirrored, on the faulty robot (a per-module policy in
+    # the controller's class; the 3D faulty oracle costs minutes of 3D search)
+    target = evaluate(make_env("bullet", faults=[FAULT]), _walk(mirror_module=4)).bl_per_s
+    healthy = evaluate(make_env("bullet"), _walk()).bl_per_s
+    assert target > 0.9 * healthy  # the fault can be fully compensated
+    s = adapt(
+        "bullet",
+        fault=FAULT,
+        at=300,
+        ticks=600,
+        seed=0,
+        out=None,
+        eval_every=100,
+        healthy_bl_per_s=healthy,
+        faulty_bl_per_s=target,
+    )
+    assert s["fraction_after"] is not None and s["fraction_after"] >= 0.85
+    assert s["recovery_ticks"] is not None
+    assert s["specific_rules_for_fault_module"] >= 1
+    assert s["specific_rules_elsewhere"] == 0
+    assert all(np.isfinite(v) for _, v in s["greedy_curve"])
