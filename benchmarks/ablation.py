@@ -54,6 +54,30 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "variants by module only": ({}, {"variant_scope": "module"}),
     "variants by type or module + recent": ({}, {"variant_scope": "both", "decide_on": "recent"}),
     "variants by type or module + hold 8": ({}, {"variant_scope": "both", "gait_hold": 8}),
+    "variants by type or module + recent, p 0.6, hold 3": (
+        {},
+        {"variant_scope": "both", "decide_on": "recent", "gait_prob": 0.6, "gait_hold": 3},
+    ),
+    "sweep of type then module variants + recent, p 0.6, hold 3": (
+        {},
+        {
+            "variant_scope": "both",
+            "variant_order": "sweep",
+            "decide_on": "recent",
+            "gait_prob": 0.6,
+            "gait_hold": 3,
+        },
+    ),
+    "sweep + variant cycles credit only the changed outputs": (
+        {},
+        {
+            "variant_scope": "both",
+            "variant_order": "sweep",
+            "variant_credit": "variant",
+            "gait_prob": 0.6,
+            "gait_hold": 4,
+        },
+    ),
 }
 
 

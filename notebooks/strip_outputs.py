@@ -32,8 +32,13 @@ def is_checked(cell) -> bool:
 def strip(nb) -> bool:
     """Strip `nb` in place; True if anything changed."""
     changed = False
-    if "widgets" in nb.get("metadata", {}):
-        del nb["metadata"]["widgets"]
+    meta = nb.setdefault("metadata", {})
+    if "widgets" in meta:
+        del meta["widgets"]
+        changed = True
+    lang = meta.get("language_info")
+    if lang is not None and set(lang) != {"name"}:  # the kernel's version details: not committed
+        meta["language_info"] = {"name": lang.get("name", "python")}
         changed = True
     for cell in nb.get("cells", []):
         meta = cell.get("metadata", {})

@@ -78,7 +78,8 @@ class Experience:
 
     @property
     def cycle(self) -> np.ndarray:
-        """Cycle id (unit of shared reward) of each record, -1 while unrewarded."""
+        """Cycle id (unit of shared reward) of each record, -1 while unrewarded, -2 never
+        (no evidence: not the changed output of a gait variant's cycle)."""
         return self._cycle[self._start : self._stop]
 
     @property
@@ -189,11 +190,13 @@ class Experience:
             self._start += drop
             self.n_dropped += drop
 
-    def assign_reward(self, first_tick: int, last_tick: int, r: float) -> int:
+    def assign_reward(self, first_tick: int, last_tick: int, r: float, only=None) -> int:
         """Give reward ``r`` to the unrewarded records of ticks ``first_tick..last_tick``.
 
-        All of them form one new cycle (unit of shared reward). Returns how many records
-        got the reward (0 if none were found, e.g. dropped by the window).
+        All of them form one new cycle (unit of shared reward). With ``only`` (a collection
+        of ``(tick, neuron)`` pairs), only those records get it;
+        the others are marked as no evidence (cycle -2) and never get a reward. Returns how
+        many records got the reward (0 if none were found, e.g. dropped by the window).
         """
         if last_tick < first_tick:
             raise ValueError("last_tick < first_tick")
@@ -203,7 +206,19 @@ class Experience:
         lo = int(np.searchsorted(t, first_tick, "left"))
         hi = int(np.searchsorted(t, last_tick, "right"))
         cyc = self._cycle[self._start + lo : self._start + hi]
-        free = cyc < 0
+        free = cyc == -1
+        if only is not None:  # (tick, neuron) pairs that get the reward
+            pairs = {(int(t_), int(i_)) for t_, i_ in only}
+            sl = slice(self._start + lo, self._start + hi)
+            keep = np.array(
+                [
+                    (int(t_), int(i_)) in pairs
+                    for t_, i_ in zip(self._tick[sl], self._neuron[sl], strict=True)
+                ],
+                dtype=bool,
+            )
+            cyc[free & ~keep] = -2
+            free &= keep
         n = int(np.count_nonzero(free))
         if n:
             cyc[free] = self._next_cycle

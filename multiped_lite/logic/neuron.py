@@ -33,6 +33,8 @@ DECIDE_ON = ("estimate", "recent")
 GAIT_MODES = ("phase", "cycle")
 GREEDY_FALLBACKS = ("roots", "level0")
 VARIANT_SCOPES = ("type", "module", "both")
+VARIANT_ORDERS = ("random", "sweep")
+VARIANT_CREDITS = ("all", "variant")
 
 
 @dataclass(frozen=True)
@@ -257,6 +259,8 @@ class LogicNetwork:
         gait_hold: int = 4,
         gait_mode: str = "phase",
         variant_scope: str = "type",
+        variant_order: str = "random",
+        variant_credit: str = "all",
         greedy_fallback: str = "roots",
         clock_group: bool = False,
         decide_on: str = "estimate",
@@ -293,6 +297,16 @@ class LogicNetwork:
                 f"variant_scope must be one of {VARIANT_SCOPES}, got {variant_scope!r}"
             )
         self.variant_scope = variant_scope
+        if variant_order not in VARIANT_ORDERS:
+            raise ValueError(
+                f"variant_order must be one of {VARIANT_ORDERS}, got {variant_order!r}"
+            )
+        self.variant_order = variant_order
+        if variant_credit not in VARIANT_CREDITS:
+            raise ValueError(
+                f"variant_credit must be one of {VARIANT_CREDITS}, got {variant_credit!r}"
+            )
+        self.variant_credit = variant_credit
         if greedy_fallback not in GREEDY_FALLBACKS:
             raise ValueError(
                 f"greedy_fallback must be one of {GREEDY_FALLBACKS}, got {greedy_fallback!r}"
@@ -355,8 +369,10 @@ class LogicNetwork:
         self.n_cycles_ = 0
         self.rule_spans_: dict[str, list[list]] = {}  # formula -> [[from, to or None], ...]
         self.variant_: dict | None = None
+        self.variant_queue_: list = []  # variant_order="sweep": the changes still to try
         self._tick_obs: dict[int, tuple[int, ...]] = {}
         self._tick_act: dict[int, list[int]] = {}  # levels sent at each tick of open cycles
+        self._tick_var: dict[int, list[int]] = {}  # neurons playing a gait variant, per tick
         self._last_tick: int | None = None
         return self
 
@@ -474,6 +490,7 @@ class LogicNetwork:
         greedy = self._greedy_cache.get(x)
         if greedy is None:
             greedy = self._greedy_cache[x] = [n.greedy(x) for n in self.neurons_]
+        variant_active = self.variant_ is not None
         out: list[Decision] = []
         v = self.variant_
         if v is not None and "table" in v:  # a whole-cycle variant, played open loop
@@ -510,10 +527,13 @@ class LogicNetwork:
         self.experience_.record(tick, x, levels)
         self._tick_obs[tick] = x
         self._tick_act[tick] = levels.tolist()
+        if self.variant_credit == "variant" and variant_active:
+            self._tick_var[tick] = [d.neuron for d in out if d.reason == "gait variant"]
         if len(self._tick_obs) > 10_000:  # cycles never closed: keep memory bounded
             for t in sorted(self._tick_obs)[:5_000]:
                 del self._tick_obs[t]
                 self._tick_act.pop(t, None)
+                self._tick_var.pop(t, None)
         self._last_tick = tick
         return levels
 
@@ -524,7 +544,12 @@ class LogicNetwork:
         Extra keys of the environment's ``info["cycle"]`` are ignored. Returns the number
         of records that got the reward.
         """
-        n = self.experience_.assign_reward(first_tick, last_tick, r)
+        span = range(first_tick, last_tick + 1)
+        only = None
+        if any(t in self._tick_var for t in span):  # variant_credit="variant"
+            # a cycle played under a gait variant is evidence about the changed outputs only
+            only = [(t, i) for t in span for i in self._tick_var.get(t, ())]
+        n = self.experience_.assign_reward(first_tick, last_tick, r, only=only)
         self.n_cycles_ += 1
         if self.n_cycles_ % self.refit_every == 0:
             self.search_.fit(self.experience_)
@@ -541,6 +566,7 @@ class LogicNetwork:
         for t in [t for t in self._tick_obs if t <= last_tick]:
             del self._tick_obs[t]
             self._tick_act.pop(t, None)
+            self._tick_var.pop(t, None)
         if self.exploration == "gait":
             self._gait_step(phases, rows)
         return n
@@ -568,6 +594,9 @@ class LogicNetwork:
             return
         if not phases or rng.random() >= self.gait_prob:
             return
+        if self.variant_order == "sweep":
+            self.variant_ = self._next_in_sweep(phases)
+            return
         voc = self.vocabulary_
         label, members = self._variant_members()
         phase = phases[int(rng.integers(len(phases)))]
@@ -581,6 +610,50 @@ class LogicNetwork:
             "level": level,
             "cycles_left": self.gait_hold,
         }
+
+    def _next_in_sweep(self, phases: list[tuple[int, ...]]) -> dict | None:
+        """``variant_order="sweep"``: the next untried single change of the greedy gait.
+
+        The queue holds every (group, phase, level) change of the current cycle's phases —
+        the module types first (general), then single modules (specific), each part in a
+        random order; a change that no longer applies (its phase left the cycle or it is the
+        greedy level now) is skipped, and an empty queue is refilled.
+        """
+        for refill in (False, True):
+            if refill:
+                self.variant_queue_ = self._sweep_queue(phases)
+            while self.variant_queue_:
+                label, members, phase, level = self.variant_queue_.pop(0)
+                phase = tuple(phase)
+                if phase in phases and self.neurons_[members[0]].greedy(phase).level != level:
+                    return {
+                        "type": label,
+                        "members": list(members),
+                        "phase": phase,
+                        "level": int(level),
+                        "cycles_left": self.gait_hold,
+                    }
+        return None
+
+    def _sweep_queue(self, phases: list[tuple[int, ...]]) -> list:
+        groups = list(dict.fromkeys(self.groups_))
+        parts = []
+        if self.variant_scope in ("type", "both"):
+            parts.append([(g, [i for i, gg in enumerate(self.groups_) if gg == g]) for g in groups])
+        if self.variant_scope in ("module", "both"):
+            parts.append([(f"module {j + 1}", [j]) for j in range(self.n_neurons)])
+        queue = []
+        for part in parts:
+            cands = [
+                (label, members, list(ph), lv)
+                for label, members in part
+                for ph in phases
+                for lv in range(self.vocabulary_.n_levels)
+                if self.neurons_[members[0]].greedy(ph).level != lv
+            ]
+            order = self.rng_.permutation(len(cands))
+            queue.extend(cands[k] for k in order)
+        return queue
 
     def _variant_members(self) -> tuple[str, list[int]]:
         """Who plays the next gait variant: one exploration group (a module type) or, with
@@ -620,6 +693,8 @@ class LogicNetwork:
         "gait_hold",
         "gait_mode",
         "variant_scope",
+        "variant_order",
+        "variant_credit",
         "greedy_fallback",
         "clock_group",
         "decide_on",
@@ -657,8 +732,10 @@ class LogicNetwork:
             "variant": None
             if v is None
             else {**v, **({"phase": list(v["phase"])} if "phase" in v else {})},
+            "variant_queue": [[lb, list(m), list(ph), lv] for lb, m, ph, lv in self.variant_queue_],
             "tick_obs": [[t, list(x)] for t, x in self._tick_obs.items()],
             "tick_act": [[t, a] for t, a in self._tick_act.items()],
+            "tick_var": [[t, a] for t, a in self._tick_var.items()],
             "last_tick": self._last_tick,
             "rule_spans": self.rule_spans_,
         }
@@ -680,8 +757,12 @@ class LogicNetwork:
         if v is not None and "phase" in v:
             v = {**v, "phase": tuple(v["phase"])}
         self.variant_ = v
+        self.variant_queue_ = [
+            (lb, list(m), list(ph), int(lv)) for lb, m, ph, lv in state.get("variant_queue", [])
+        ]
         self._tick_obs = {int(t): tuple(x) for t, x in state["tick_obs"]}
         self._tick_act = {int(t): list(a) for t, a in state.get("tick_act", [])}
+        self._tick_var = {int(t): list(a) for t, a in state.get("tick_var", [])}
         self._last_tick = state["last_tick"]
 
     # ------------------------------------------------------------------ explaining

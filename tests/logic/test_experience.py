@@ -140,3 +140,15 @@ def test_corrupt_and_foreign_files_raise_clear_errors(tmp_path):
 
     with pytest.raises(FileNotFoundError):
         Experience.load(tmp_path / "missing.npz")
+
+
+def test_assign_reward_only_to_some_records():
+    exp = Experience(n_inputs=1)
+    for t in (1, 2):
+        exp.record(t, [0], [0, 1, 2])
+    n = exp.assign_reward(1, 2, 0.5, only=[(1, 0), (2, 2)])
+    assert n == 2
+    assert exp.cycle.tolist() == [0, -2, -2, -2, -2, 0]
+    assert np.isnan(exp.reward[1]) and exp.reward[0] == exp.reward[5] == 0.5
+    assert exp.n_rewarded == 2 and exp.n_cycles == 1
+    assert exp.assign_reward(1, 2, 1.0) == 0  # excluded records never get a reward

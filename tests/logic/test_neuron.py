@@ -162,7 +162,11 @@ def test_fit_on_given_experience_and_rule_history():
     assert set(table) == {(0, 0), (0, 1), (1, 0), (1, 1)}
 
 
-def test_checkpoint_state_resumes_bitwise(tmp_path):
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"variant_scope": "both", "variant_order": "sweep", "variant_credit": "variant"}],
+)
+def test_checkpoint_state_resumes_bitwise(tmp_path, options):
     """get_params / state_dict / load_state_dict (the checkpoint protocol of train.py)."""
     import copy
     import json
@@ -178,7 +182,9 @@ def test_checkpoint_state_resumes_bitwise(tmp_path):
         return np.array(acts), obs
 
     env = SyncToy(random_state=5)
-    net = LogicNetwork("SLSLSL", 3, env.input_sizes, window=500, refit_every=2, random_state=5)
+    net = LogicNetwork(
+        "SLSLSL", 3, env.input_sizes, window=500, refit_every=2, random_state=5, **options
+    )
     obs, _ = env.reset()
     _, obs = drive(net, env, obs, range(1, 151))
     state, arrays = net.state_dict()
@@ -254,3 +260,65 @@ def test_greedy_fallback_where_no_rule_applies():
     assert rest.greedy_action((2, 2)).tolist() == [0, 0]
     with pytest.raises(ValueError, match="greedy_fallback"):
         LogicNetwork(greedy_fallback="guess")
+
+
+def _drive(net, env, ticks):
+    obs, _ = env.reset()
+    for t in range(1, ticks + 1):
+        obs, _, _, _, info = env.step(net.act(obs, t))
+        if info["cycle"]:
+            net.observe_cycle(**info["cycle"])
+
+
+def test_module_variants_and_sweep_try_every_single_change():
+    env = SyncToy(random_state=3)
+    net = LogicNetwork(
+        "SLSLSL",
+        3,
+        env.input_sizes,
+        variant_scope="both",
+        variant_order="sweep",
+        gait_prob=1.0,
+        gait_hold=1,
+        random_state=3,
+    )
+    seen = set()
+    obs, _ = env.reset()
+    for t in range(1, 401):
+        obs, _, _, _, info = env.step(net.act(obs, t))
+        if info["cycle"]:
+            net.observe_cycle(**info["cycle"])
+            if net.variant_ is not None:
+                v = net.variant_
+                assert v["level"] != net.neurons_[v["members"][0]].greedy(v["phase"]).level
+                seen.add(v["type"])
+    assert {"S", "L"} <= seen  # general (per type) variants ...
+    assert {f"module {j}" for j in range(1, 7)} & seen  # ... and single-module ones
+    with pytest.raises(ValueError, match="variant_order"):
+        LogicNetwork("SL", 3, variant_order="cyclic")
+    with pytest.raises(ValueError, match="variant_scope"):
+        LogicNetwork("SL", 3, variant_scope="all")
+    with pytest.raises(ValueError, match="variant_credit"):
+        LogicNetwork("SL", 3, variant_credit="none")
+
+
+def test_variant_credit_rewards_only_the_changed_outputs():
+    env = SyncToy(random_state=4)
+    net = LogicNetwork(
+        "SLSLSL",
+        3,
+        env.input_sizes,
+        variant_credit="variant",
+        gait_prob=0.5,
+        random_state=4,
+    )
+    _drive(net, env, 300)
+    exp = net.experience_
+    cyc, tick, neuron = exp.cycle, exp.tick, exp.neuron
+    assert (cyc == -2).any() and (cyc >= 0).any()
+    # in a cycle with excluded records, the rewarded ones are the variant's players
+    for c in np.unique(cyc[cyc >= 0]):
+        ticks = np.unique(tick[cyc == c])
+        span = (tick >= ticks.min()) & (tick <= ticks.max())
+        if (cyc[span] == -2).any():
+            assert len(np.unique(neuron[cyc == c])) < net.n_neurons
