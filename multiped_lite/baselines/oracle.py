@@ -9,7 +9,12 @@ The search:
 2. for each, the other modules by type (all further S modules share a column, all L
    modules share one): exhaustively where that is at most `exhaustive_limit` gaits,
    else by coordinate ascent (one phase of one type changed at a time) from a few starts;
-3. the best `refine_top` gaits then refined per module by coordinate ascent.
+3. the best `refine_top` gaits, and the best gait of every module-1 cycle, then refined
+   per module by coordinate ascent (one phase of one module changed at a time).
+
+Per-module refinement starting only from the few best type-shared gaits missed better
+per-module gaits of other module-1 cycles (a 2-tick gait at 0.149 BL/s when the search
+reported 0.122), hence step 3 starts from every cycle's best.
 
 On a tiny robot the result is checked against brute force over the whole class
 (`brute_force`). Results are cached per (simulator, spec, faults, search settings) as JSON
@@ -32,7 +37,7 @@ from multiped_lite.faults import FaultsLike, check_faults
 from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.robot import RobotSpec
 
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 CANDIDATES = 10  # best gaits kept from the typed stage (they seed the 3D search)
 
 
@@ -136,7 +141,9 @@ def search(
     has_s = bool((types[1:] == "S").any())
     has_l = bool((types == "L").any())
     found: list[tuple[float, np.ndarray]] = []
+    per_cycle: list[tuple[float, np.ndarray]] = []  # the best typed gait of each cycle
     for cyc in module1_cycles(k, max_period):
+        first = len(found)
         p = len(cyc)
         # module 1 plays its next level: at phase t it is at cyc[t-1] and goes to cyc[t]
         m1 = np.array(cyc, dtype=np.int64)
@@ -156,8 +163,10 @@ def search(
             for _ in range(starts):
                 g = _typed_gait(spec, m1, rng.integers(0, k, p), rng.integers(0, k, p))
                 found.append(_ascent(f, g, groups, k))
+        if p > 1:  # module 1 standing still: no cycle, nothing to refine
+            per_cycle.append(max(found[first:], key=lambda vg: vg[0]))
     found.sort(key=lambda vg: -vg[0])
-    best_v, best_g = _refine(f, found, refine_top)
+    best_v, best_g = _refine(f, found[:refine_top] + per_cycle, len(found) + len(per_cycle))
     settings = dict(
         max_period=max_period,
         exhaustive_limit=exhaustive_limit,
@@ -181,7 +190,7 @@ def search(
 
 def _refine(f, found: list[tuple[float, np.ndarray]], top: int) -> tuple[float, np.ndarray]:
     """Per-module coordinate ascent from the `top` best gaits; the best result."""
-    best_v, best_g = found[0]
+    best_v, best_g = max(found, key=lambda vg: vg[0])
     for _, g in found[:top]:
         cells = [[(t, j)] for j in range(1, g.shape[1]) for t in range(g.shape[0])]
         v2, g2 = _ascent(f, g, cells, f.spec.n_levels)

@@ -1,0 +1,77 @@
+"""Learning on the 3D reference model: a short fixed-seed run walks, and its rule base is
+ordered as in the paper (rules pooled over modules before the narrower rules refining them),
+every narrower rule being true of the module or type it names.
+
+A fixed-seed regression check, not a learning result: on other seeds the same budget often
+ends lower (benchmarks/results has the figures over seeds)."""
+
+import numpy as np
+import pytest
+
+from multiped_lite import RobotSpec, make_env
+from multiped_lite.baselines.oracle import oracle
+from multiped_lite.experiment import VARIANTS, make_network
+from multiped_lite.logic.predicates import NeuronPredicate, TypePredicate
+from multiped_lite.train import train
+
+SPEC = RobotSpec()
+
+
+@pytest.fixture(scope="module")
+def run():
+    env = make_env("bullet", spec=SPEC, **VARIANTS["kit"]["env"])
+    # gait variants per type and per single module: module-specific rules can appear
+    net = make_network(SPEC, "kit", seed=0, variant_scope="both")
+    res = train(env, net, 1000, seed=0, eval_every=100)
+    env.close()
+    return net, res
+
+
+def test_short_run_walks_forward_at_half_the_oracle(run):
+    net, res = run
+    o = oracle("bullet", SPEC).bl_per_s
+    assert res.forward_m[-1] > 0
+    assert res.final_greedy() >= 0.5 * o, (res.greedy, o)
+
+
+def _covered(net, rule):
+    """Records (rewarded) where the rule's premise and conclusion hold."""
+    voc, cols = net.vocabulary_, net.experience_.columns(rewarded_only=True)
+    symbols = voc.symbol_table[cols["neuron"], cols["output"]]
+    m = voc.mask(rule.conclusion, cols["neuron"], cols["inputs"], symbols)
+    for p in rule.premise:
+        m &= voc.mask(p, cols["neuron"], cols["inputs"], symbols)
+    return cols["neuron"][m], cols["reward"][m]
+
+
+def test_pooled_rules_come_before_the_narrower_rules_refining_them(run):
+    net, _ = run
+    rules = net.rules_
+    first = net.first_seen_
+    by_id = {r.id: r for r in rules}
+    refined = [r for r in rules.accepted() if r.parent is not None and not by_id[r.parent].is_root]
+    assert refined, "no refinement of an accepted rule in the run"
+    for r in refined:  # (the search re-runs every cycle: a rule's parent may change)
+        assert r.estimate > by_id[r.parent].estimate
+    narrower = [r for r in rules.accepted() if r.scope != "general"]
+    assert narrower, "no rule specific to a module or a type"
+    for r in narrower:
+        parent = by_id[r.parent]
+        # its parent is pooled, or narrower in the same way; up the chain a pooled rule
+        # was there first (a root rule is there from the start)
+        assert parent.scope in ("general", r.scope), (parent.formula, r.formula)
+        pooled = next(q for q in rules.ancestors(r) if q.scope == "general")
+        seen = -1 if pooled.is_root else first[pooled.formula]
+        assert seen <= first[r.formula], (pooled.formula, r.formula)
+        # true of what it names: its records are those of that module / type, and their
+        # mean reward is its estimate, above the estimate of the pooled parent
+        neurons, rewards = _covered(net, r)
+        named = next(p for p in r.premise if isinstance(p, NeuronPredicate | TypePredicate))
+        if isinstance(named, NeuronPredicate):
+            assert set(neurons.tolist()) == {named.j - 1}
+        else:
+            types = {SPEC.module_types[i] for i in neurons.tolist()}
+            assert types == {named.module_type}
+        assert len(rewards) == r.n_records
+        assert np.mean(rewards) == pytest.approx(r.estimate)
+        assert r.estimate > parent.estimate and r.estimate > pooled.estimate
