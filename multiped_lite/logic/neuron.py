@@ -238,6 +238,12 @@ class LogicNetwork:
     epsilon : per-tick exploration probability (per neuron or per type).
     gait_prob, gait_hold : probability of starting a gait variant at a cycle start and the
         number of cycles it is held.
+    variant_scope : who plays a gait variant: ``"type"`` (all modules of one type), ``"module"``
+        (one module alone) or ``"both"`` (half of the time each).
+    variant_order : ``"random"`` draws; ``"sweep"`` tries every single change of the greedy
+        gait in turn (types first, then modules).
+    variant_credit : ``"all"`` records of a variant's cycles get its reward; ``"variant"``
+        only the changed outputs do (the others are no evidence).
     test, alpha, min_support, evidence, min_gain, max_depth : of the SPI search.
     window : keep only this many most recent records (None: all).
     refit_every : re-run the search every this many closed cycles.
@@ -289,32 +295,22 @@ class LogicNetwork:
         self.epsilon = epsilon
         self.gait_prob = gait_prob
         self.gait_hold = gait_hold
-        if gait_mode not in GAIT_MODES:
-            raise ValueError(f"gait_mode must be one of {GAIT_MODES}, got {gait_mode!r}")
+        for name, value, choices in (
+            ("gait_mode", gait_mode, GAIT_MODES),
+            ("variant_scope", variant_scope, VARIANT_SCOPES),
+            ("variant_order", variant_order, VARIANT_ORDERS),
+            ("variant_credit", variant_credit, VARIANT_CREDITS),
+            ("greedy_fallback", greedy_fallback, GREEDY_FALLBACKS),
+            ("decide_on", decide_on, DECIDE_ON),
+        ):
+            if value not in choices:
+                raise ValueError(f"{name} must be one of {choices}, got {value!r}")
         self.gait_mode = gait_mode
-        if variant_scope not in VARIANT_SCOPES:
-            raise ValueError(
-                f"variant_scope must be one of {VARIANT_SCOPES}, got {variant_scope!r}"
-            )
         self.variant_scope = variant_scope
-        if variant_order not in VARIANT_ORDERS:
-            raise ValueError(
-                f"variant_order must be one of {VARIANT_ORDERS}, got {variant_order!r}"
-            )
         self.variant_order = variant_order
-        if variant_credit not in VARIANT_CREDITS:
-            raise ValueError(
-                f"variant_credit must be one of {VARIANT_CREDITS}, got {variant_credit!r}"
-            )
         self.variant_credit = variant_credit
-        if greedy_fallback not in GREEDY_FALLBACKS:
-            raise ValueError(
-                f"greedy_fallback must be one of {GREEDY_FALLBACKS}, got {greedy_fallback!r}"
-            )
         self.greedy_fallback = greedy_fallback
         self.clock_group = clock_group
-        if decide_on not in DECIDE_ON:
-            raise ValueError(f"decide_on must be one of {DECIDE_ON}, got {decide_on!r}")
         if recent_records < 1:
             raise ValueError("recent_records must be >= 1")
         self.decide_on = decide_on
