@@ -12,8 +12,9 @@ ticks; the baselines `baseline-factor` times both (every simulated tick counts, 
 `multiped_lite.benchmark`; they are measured `baseline-factor`/4 times less densely).
 Recovery (`multiped_lite.adapt.recovery_metrics`): the ticks from the fault until the
 greedy speed is back and stays at >= 85% of the faulty robot's oracle. Writes OUT.json
-(every run) and OUT.md (the table). ``--spi-config name='{"window": 3000}'`` adds an SPI
-row with those `LogicNetwork` parameters changed from the kit's.
+(every run) and OUT.md (the table); ``--rescore`` re-measures the stored runs of OUT.json
+against the current oracles without re-running them. ``--spi-config name='{"window": 3000}'``
+adds an SPI row with those `LogicNetwork` parameters changed from the kit's.
 """
 
 from __future__ import annotations
@@ -122,7 +123,10 @@ def main(argv=None) -> None:
     ap.add_argument("--eval-every", type=int, default=50)
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt"))
+    ap.add_argument("--rescore", action="store_true", help="re-measure OUT.json's runs only")
     args = ap.parse_args(argv)
+    if args.rescore:
+        return rescore(args.out)
     spec = RobotSpec(pattern=args.pattern)
     faults = [f for f in args.faults.split(",") if f]
     methods = [m for m in args.methods.split(",") if m]
@@ -178,19 +182,49 @@ def main(argv=None) -> None:
         "summary": summary,
         "runs": rows,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.with_suffix(".json").write_text(json.dumps(result, indent=1) + "\n")
+    write(result, args.out)
+
+
+def write(result: dict, out: Path) -> None:
+    """OUT.json (one run per line) and OUT.md (the table), and print the table."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    result = dict(result)
+    runs = ",\n".join(json.dumps(r) for r in result.pop("runs"))
+    head_json = json.dumps(result, indent=1)[:-2]
+    out.with_suffix(".json").write_text(f'{head_json},\n "runs": [\n{runs}\n]}}\n')
+    seeds, faulty = result["seeds"], result["oracle_faulty_bl_per_s"]
     head = (
-        f"Fault after {args.at} ticks of learning on the healthy robot, then {args.after} more "
-        f"({args.sim}, {args.pattern}, seeds {result['seeds'][0]}–{result['seeds'][-1]}; "
-        f"baselines {args.baseline_factor}x both budgets). Oracle healthy {healthy:.4f} BL/s; "
+        f"Fault after {result['at']} ticks of learning on the healthy robot, then "
+        f"{result['after']} more ({result['sim']}, {result['pattern']}, seeds {seeds[0]}–"
+        f"{seeds[-1]}; baselines {result['baseline_factor']}x both budgets). Oracle healthy "
+        f"{result['oracle_healthy_bl_per_s']:.4f} BL/s; "
         + ", ".join(f"{f} {v:.4f}" for f, v in faulty.items())
         + ". Recovered: greedy speed back and staying at >= 85% of the faulty oracle.\n\n"
     )
-    md = head + markdown_table(summary)
-    args.out.with_suffix(".md").write_text(md)
+    md = head + markdown_table(result["summary"])
+    out.with_suffix(".md").write_text(md)
     print(md, end="")
-    print(f"wrote {args.out.with_suffix('.json')} and .md in {result['wall_s']:.0f} s")
+    print(f"wrote {out.with_suffix('.json')} and .md")
+
+
+def rescore(path: Path) -> None:
+    """Re-measure stored runs against today's oracles (the learners' runs do not depend on
+    the oracle): recomputes every run's metrics and the table; keeps the old oracles."""
+    result = json.loads(path.with_suffix(".json").read_text())
+    spec = RobotSpec(pattern=result["pattern"])
+    healthy = oracle(result["sim"], spec).bl_per_s
+    faulty = {
+        f: oracle(result["sim"], spec, faults=[f]).bl_per_s
+        for f in result["oracle_faulty_bl_per_s"]
+    }
+    result.setdefault("rescored_from", []).append(
+        {k: result[k] for k in ("oracle_healthy_bl_per_s", "oracle_faulty_bl_per_s")}
+    )
+    result["oracle_healthy_bl_per_s"], result["oracle_faulty_bl_per_s"] = healthy, faulty
+    for r in result["runs"]:
+        r.update(recovery_metrics(r["curve"], r["at"], healthy, faulty[r["fault"]]))
+    result["summary"] = summarize(result["runs"])
+    write(result, path)
 
 
 if __name__ == "__main__":
