@@ -90,17 +90,22 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def cmd_adapt(args: argparse.Namespace) -> int:
-    from multiped_lite.adapt import adapt
+def _check_sim_and_variant(args: argparse.Namespace) -> None:
     from multiped_lite.env import SIMULATORS
     from multiped_lite.experiment import VARIANTS
-    from multiped_lite.faults import check_faults
-    from multiped_lite.robot import RobotSpec
 
     if args.sim not in SIMULATORS:
         raise CliError(f"unknown simulator {args.sim!r}: use one of {', '.join(SIMULATORS)}")
     if args.variant not in VARIANTS:
         raise CliError(f"unknown variant {args.variant!r}: use one of {', '.join(VARIANTS)}")
+
+
+def cmd_adapt(args: argparse.Namespace) -> int:
+    from multiped_lite.adapt import adapt
+    from multiped_lite.faults import check_faults
+    from multiped_lite.robot import RobotSpec
+
+    _check_sim_and_variant(args)
     try:
         spec = RobotSpec(pattern=args.pattern)
         faults = check_faults(args.fault, spec)
@@ -186,14 +191,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from multiped_lite.env import SIMULATORS
-    from multiped_lite.experiment import VARIANTS, reproduce
+    from multiped_lite.experiment import reproduce
     from multiped_lite.robot import RobotSpec
 
-    if args.sim not in SIMULATORS:
-        raise CliError(f"unknown simulator {args.sim!r}: use one of {', '.join(SIMULATORS)}")
-    if args.variant not in VARIANTS:
-        raise CliError(f"unknown variant {args.variant!r}: use one of {', '.join(VARIANTS)}")
+    _check_sim_and_variant(args)
     try:
         RobotSpec(pattern=args.pattern)
     except ValueError as e:
