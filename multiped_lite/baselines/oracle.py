@@ -10,7 +10,8 @@ The search:
    modules share one): exhaustively where that is at most `exhaustive_limit` gaits,
    else by coordinate ascent (one phase of one type changed at a time) from a few starts;
 3. the best `refine_top` gaits, and the best gait of every module-1 cycle, then refined
-   per module by coordinate ascent (one phase of one module changed at a time).
+   per module by coordinate ascent (one phase of one module changed at a time); for a
+   faulty robot also the healthy robot's oracle gait, with reversed modules mirrored.
 
 Per-module refinement starting only from the few best type-shared gaits missed better
 per-module gaits of other module-1 cycles (a 2-tick gait at 0.149 BL/s when the search
@@ -131,8 +132,10 @@ def search(
     warmup: int = 12,
     min_ticks: int = 24,
     seed: int = 0,
+    extra_starts: list[np.ndarray] | None = None,
 ) -> OracleResult:
-    """Search the policy class on `env` (see the module docstring)."""
+    """Search the policy class on `env` (see the module docstring); `extra_starts`: more
+    gaits to refine per module (e.g. the healthy robot's best, adapted to a fault)."""
     spec: RobotSpec = env.unwrapped.robot
     k, n = spec.n_levels, spec.n_modules
     f = _Evaluator(env, warmup, min_ticks)
@@ -166,7 +169,12 @@ def search(
         if p > 1:  # module 1 standing still: no cycle, nothing to refine
             per_cycle.append(max(found[first:], key=lambda vg: vg[0]))
     found.sort(key=lambda vg: -vg[0])
-    best_v, best_g = _refine(f, found[:refine_top] + per_cycle, len(found) + len(per_cycle))
+    extra = [
+        (f(np.asarray(g, dtype=np.int64)), np.asarray(g, dtype=np.int64))
+        for g in extra_starts or []
+    ]
+    starts_ = found[:refine_top] + per_cycle + extra
+    best_v, best_g = _refine(f, starts_, len(starts_))
     settings = dict(
         max_period=max_period,
         exhaustive_limit=exhaustive_limit,
@@ -231,6 +239,19 @@ def brute_force(env, *, warmup: int = 12, min_ticks: int = 24) -> tuple[float, n
     return float(best), best_t
 
 
+def _healthy_starts(spec: RobotSpec, faults: list[str], cache: bool, settings: dict) -> list:
+    """The healthy robot's oracle gait as a start for a faulty robot's search, with the
+    columns of reversed modules mirrored (what a per-module policy can do about them)."""
+    healthy = oracle("lite", spec, cache=cache, **settings)
+    g = np.array(healthy.gait, dtype=np.int64)
+    mirrored = g.copy()
+    for fault in check_faults(faults, spec):
+        if fault.kind == "reverse":
+            j = fault.module - 1
+            mirrored[:, j] = spec.n_levels - 1 - mirrored[:, j]
+    return [g, mirrored]
+
+
 def cache_dir() -> Path:
     root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(root) / "multiped-lite"
@@ -240,6 +261,7 @@ def _cache_path(sim: str, spec: RobotSpec, settings: dict, faults: list[str] | N
     key = {"v": CACHE_VERSION, "sim": sim, "spec": spec.to_dict(), "settings": settings}
     if faults:  # a healthy robot keeps the key it always had
         key["faults"] = list(faults)
+        key["healthy_starts"] = True  # the search also refines the healthy oracle's gait
     key = json.dumps(key, sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     return cache_dir() / f"oracle-{sim}-{spec.pattern[:24]}-{digest}.json"
@@ -301,7 +323,8 @@ def oracle(
     else:
         env = make_env(sim, spec=spec, faults=fault_strs)
         try:
-            result = search(env, **defaults)
+            extra = _healthy_starts(spec, fault_strs, cache, settings) if fault_strs else None
+            result = search(env, **defaults, extra_starts=extra)
         finally:
             env.close()
     if fault_strs:
