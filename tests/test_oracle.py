@@ -7,7 +7,7 @@ import pytest
 
 from multiped_lite import RobotSpec, make_env
 from multiped_lite.baselines.oracle import brute_force, module1_cycles, oracle, search
-from multiped_lite.policy import evaluate
+from multiped_lite.policy import TablePolicy, evaluate
 
 
 def test_module1_cycles_never_repeat_an_input():
@@ -54,3 +54,19 @@ def test_oracle_is_cached_as_json(tmp_path, monkeypatch):
     assert again.bl_per_s == first.bl_per_s
     with pytest.raises(ValueError, match="unknown oracle setting"):
         oracle("bullet", spec, depth=3)
+
+
+def test_faulty_oracle_refines_the_healthy_gait_mirrored(tmp_path, monkeypatch):
+    """A reversed motor is undone by a per-module policy that mirrors that module's column:
+    the faulty robot's oracle is then at least the healthy speed, and its gait plays it."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    spec = RobotSpec(pattern="SLSL")
+    healthy = oracle("lite", spec, max_period=2)
+    faulty = oracle("lite", spec, max_period=2, faults=["reverse:2"])
+    assert faulty.bl_per_s >= healthy.bl_per_s - 1e-9
+    mirrored = np.array(healthy.gait)
+    mirrored[:, 1] = spec.n_levels - 1 - mirrored[:, 1]
+    env = make_env("lite", spec=spec, faults=["reverse:2"])
+    v = evaluate(env, TablePolicy.from_gait(mirrored, spec.n_levels)).bl_per_s
+    assert v == pytest.approx(healthy.bl_per_s, rel=1e-6)
+    assert evaluate(env, faulty.policy(spec.n_levels)).bl_per_s == pytest.approx(faulty.bl_per_s)
