@@ -299,16 +299,17 @@ def test_oracle_cache_key_includes_faults(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     seen = []
 
-    def fake_search(env, **kw):
+    def fake_search(env, extra_starts=None, **kw):
         seen.append(env.unwrapped.options["faults"])
         return oracle_mod.OracleResult("lite", spec.pattern, 1.0, [[0] * 6], 1, 1, dict(kw))
 
     monkeypatch.setattr(oracle_mod, "search", fake_search)
     r = oracle_mod.oracle("lite", spec, faults=["reverse:4"], max_period=1)
-    assert seen == [["reverse:4"]] and r.settings["faults"] == ["reverse:4"]
+    # the healthy robot is searched first (its gait seeds the faulty search), then the faulty
+    assert seen == [[], ["reverse:4"]] and r.settings["faults"] == ["reverse:4"]
     assert oracle_mod.oracle("lite", spec, faults="reverse:4", max_period=1).bl_per_s == 1.0
-    assert len(seen) == 1, "the second call is read from the cache"
     oracle_mod.oracle("lite", spec, max_period=1)
-    assert seen[-1] == [], "the healthy robot has its own cache entry"
+    assert len(seen) == 2, "later calls are read from the cache, each robot its own entry"
+    assert len(list((tmp_path / "multiped-lite").glob("oracle-lite-*.json"))) == 2
     with pytest.raises(ValueError, match="out of range"):
         oracle_mod.oracle("lite", spec, faults=["reverse:8"])
