@@ -51,6 +51,7 @@ def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
         "tick": int(tick),
         "total_ticks": res.ticks,
         "eval_every": loop.eval_every,
+        "checkpoint_every": loop.ckpt_every,
         "faults_at": {str(t): f for t, f in res.faults_at.items()},
         "controller": {"class": name, "params": ctl.get_params(), "state": state},
         "cycles": res.cycles,
@@ -104,8 +105,19 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     return header, arrays
 
 
-def resume(path: str | os.PathLike, *, progress: bool | None = None, eval_env=None):
-    """Continue a checkpointed run to its total ticks; returns the whole `TrainResult`."""
+def resume(
+    path: str | os.PathLike,
+    *,
+    progress: bool | None = None,
+    eval_env=None,
+    checkpoint_path: str | os.PathLike | None = None,
+    checkpoint_every: int | None = None,
+):
+    """Continue a checkpointed run to its total ticks; returns the whole `TrainResult`.
+
+    The continued run keeps writing checkpoints every `checkpoint_every` ticks (default:
+    the interval of the run that wrote `path`) to `checkpoint_path` (default: `path`).
+    """
     from multiped_lite.env import make_env
     from multiped_lite.robot import RobotSpec
     from multiped_lite.train import TrainResult, _Loop, check_schedule
@@ -160,6 +172,10 @@ def resume(path: str | os.PathLike, *, progress: bool | None = None, eval_env=No
             )
         if t + 1 in schedule:
             env.unwrapped.set_faults(schedule[t + 1])
-    loop = _Loop(env, controller, res, header["eval_every"], eval_env, None, None)
+    every = checkpoint_every if checkpoint_every is not None else header.get("checkpoint_every")
+    if every is not None and (isinstance(every, bool) or not isinstance(every, int) or every < 1):
+        raise CheckpointError(f"{path}: bad checkpoint interval {every!r}")
+    target = None if every is None else (checkpoint_path or path)
+    loop = _Loop(env, controller, res, header["eval_every"], eval_env, target, every)
     loop.sync_eval_faults(tick)
     return loop.run(obs, tick + 1, progress)

@@ -45,6 +45,17 @@ def test_resume_is_bitwise_the_uninterrupted_run(runs):
     _same(resume(path), whole)
 
 
+def test_a_resumed_run_keeps_writing_checkpoints(runs, tmp_path):
+    whole, path = runs
+    assert read_checkpoint(path)[0]["checkpoint_every"] == 60
+    again = tmp_path / "again.npz"
+    _same(resume(path, checkpoint_path=again, checkpoint_every=5), whole)
+    assert read_checkpoint(again)[0]["tick"] == 125
+    _same(resume(again), whole)  # and that one resumes bitwise too
+    with pytest.raises(CheckpointError, match="interval"):
+        resume(path, checkpoint_every=0)
+
+
 def test_broken_checkpoints(runs, tmp_path):
     _, path = runs
     with pytest.raises(CheckpointError, match="no checkpoint"):
