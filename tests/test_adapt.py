@@ -17,10 +17,10 @@ from multiped_lite.adapt import (
 )
 from multiped_lite.baselines.evolution import evolve
 from multiped_lite.baselines.qlearning import QLearning
+from multiped_lite.baselines.simple import FixedPolicy, hand_policy
 from multiped_lite.checkpoint import CheckpointError, read_checkpoint, resume
 from multiped_lite.cli import main
 from multiped_lite.experiment import make_network
-from multiped_lite.gaits import gait_table
 from multiped_lite.logic.predicates import (
     InputPredicate,
     NeuronPredicate,
@@ -28,33 +28,21 @@ from multiped_lite.logic.predicates import (
     TypePredicate,
 )
 from multiped_lite.logic.rules import Rule
-from multiped_lite.policy import TablePolicy, evaluate
+from multiped_lite.policy import evaluate
 from multiped_lite.train import check_schedule, train
 
 SPEC = RobotSpec()
 
 
-class WalkController:
-    """Plays the hand walk (greedy and while 'learning'): the robot alone changes."""
-
-    def __init__(self, spec):
-        self.pi = TablePolicy.from_gait(gait_table("walk", spec), spec.n_levels)
-
-    def act(self, obs, tick):
-        return self.pi(obs)
-
-    def greedy_action(self, obs):
-        return self.pi(obs)
-
-    def observe_cycle(self, **cycle):
-        pass
+def WalkController(spec):  # the hand-written walk, learning nothing
+    return FixedPolicy(hand_policy("walk", spec))
 
 
 def test_schedule_switches_the_training_and_the_evaluation_robot():
     env = make_env("lite")
     res = train(env, WalkController(SPEC), 200, eval_every=50, faults_at={100: ["reverse:4"]})
-    healthy = evaluate(make_env("lite"), WalkController(SPEC).pi).bl_per_s
-    faulty = evaluate(make_env("lite", faults=["reverse:4"]), WalkController(SPEC).pi).bl_per_s
+    healthy = evaluate(make_env("lite"), WalkController(SPEC).policy).bl_per_s
+    faulty = evaluate(make_env("lite", faults=["reverse:4"]), WalkController(SPEC).policy).bl_per_s
     assert faulty < 0.8 * healthy  # the fault matters for this gait
     assert res.greedy == [(50, healthy), (100, healthy), (150, faulty), (200, faulty)]
     assert res.faults_at == {100: ["reverse:4"]}

@@ -5,6 +5,7 @@ import pytest
 
 from multiped_lite import RobotSpec, make_env
 from multiped_lite.adapt import adapt
+from multiped_lite.baselines.simple import FixedPolicy
 from multiped_lite.gaits import gait_table
 from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.train import train
@@ -21,25 +22,15 @@ def _walk(mirror_module: int | None = None) -> TablePolicy:
     return TablePolicy.from_gait(g, SPEC.n_levels)
 
 
-class _Walker:
-    def __init__(self):
-        self.pi = _walk()
-
-    def act(self, obs, tick):
-        return self.pi(obs)
-
-    def greedy_action(self, obs):
-        return self.pi(obs)
-
-    def observe_cycle(self, **cycle):
-        pass
+def _Walker():  # the hand-written walk, learning nothing
+    return FixedPolicy(_walk())
 
 
 def test_the_fault_switches_on_in_3d_during_the_run():
     w = _Walker()
     res = train(make_env("bullet"), w, 100, eval_every=50, faults_at={50: [FAULT]})
-    healthy = evaluate(make_env("bullet"), w.pi).bl_per_s
-    faulty = evaluate(make_env("bullet", faults=[FAULT]), w.pi).bl_per_s
+    healthy = evaluate(make_env("bullet"), w.policy).bl_per_s
+    faulty = evaluate(make_env("bullet", faults=[FAULT]), w.policy).bl_per_s
     assert faulty < 0.8 * healthy
     assert res.greedy == [(50, healthy), (100, faulty)]
 

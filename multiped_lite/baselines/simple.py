@@ -1,4 +1,5 @@
-"""The simplest comparisons: a random policy and the hand-written gaits."""
+"""The simplest comparisons: a random policy, the hand-written gaits, and any fixed policy
+run as a (non-learning) controller."""
 
 from __future__ import annotations
 
@@ -41,3 +42,20 @@ class RandomPolicy:
 def hand_policy(gait: str, spec: RobotSpec) -> TablePolicy:
     """A hand-written gait (e.g. ``"walk"``) as a policy of the controller's class."""
     return TablePolicy.from_gait(gait_table(gait, spec), spec.n_levels)
+
+
+class FixedPolicy:
+    """A fixed policy (obs -> levels, e.g. a `TablePolicy`) as a controller for
+    `multiped_lite.train.train`: it acts and is greedy the same way and learns nothing."""
+
+    def __init__(self, policy) -> None:
+        self.policy = policy
+
+    def act(self, obs, tick: int) -> np.ndarray:
+        return self.policy(obs)
+
+    def greedy_action(self, obs) -> np.ndarray:
+        return self.policy(obs)
+
+    def observe_cycle(self, first_tick: int, last_tick: int, r: float, **info) -> None:
+        pass
