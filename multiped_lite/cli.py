@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 
@@ -202,6 +203,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out {args.out} exists and is not a folder")
     print(f"reproducing on {args.sim} ({args.pattern}, {args.ticks} ticks, seed {args.seed}) ...")
+    started = time.time()
     s = reproduce(
         args.sim,
         args.pattern,
@@ -222,9 +224,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         f"85% of the oracle from tick {s['ticks_to_85pct']}; rules: {s['rules_general']} general,"
         f" specific {s['rules_specific']}; controller {s['controller_ms_per_tick']:.2f} ms/tick"
     )
-    print(
-        f"wrote {args.out}/ (summary.json, learning_curve.png, gait.png, filmstrip.png, rules.md)"
+    files = sorted(
+        p.name for p in Path(args.out).iterdir() if p.is_file() and p.stat().st_mtime >= started
     )
+    print(f"wrote {args.out}/ ({', '.join(files)})")
     return 0
 
 
