@@ -135,3 +135,18 @@ def test_fastest_lite_gait_transfers(results):
         f"{pattern}: fastest on lite {best_lite} makes {ref[best_lite]['bl_per_s']:.4f} BL/s "
         f"in 3D; the 3D best {best_ref} makes {ref[best_ref]['bl_per_s']:.4f}"
     )
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known gap: the lite oracle's 2-tick per-module gait walks 0.149 BL/s on lite but "
+    "0.094 in PyBullet (58% apart); the agreement set above holds, this gait does not",
+)
+def test_the_lite_oracle_gait_agrees_with_3d():
+    from multiped_lite.policy import TablePolicy, evaluate
+
+    gait = np.array([[1, 2, 0, 2, 2, 0], [2, 0, 0, 0, 0, 2]])  # lite oracle, default robot
+    pi = TablePolicy.from_gait(gait, 3)
+    lite = evaluate(make_env("lite"), pi).bl_per_s
+    bullet = evaluate(make_env("bullet"), pi).bl_per_s
+    assert bullet > 0 and abs(lite - bullet) <= 0.25 * bullet, (lite, bullet)
