@@ -172,11 +172,7 @@ class RuleInspector(_Displayable):
             raise ValueError(f"experience has {exp.n_inputs} inputs, the rules {voc.n_inputs}")
         cols = exp.columns(rewarded_only=rewarded_only)
         neuron, inputs, out = cols["neuron"], cols["inputs"], cols["output"]
-        sym = voc.symbol_table[neuron.astype(np.int64), out.astype(np.int64)]
-        m = voc.mask(r.conclusion, neuron, inputs, sym)
-        for p in r.premise:
-            m &= voc.mask(p, neuron, inputs, sym)
-        idx = np.flatnonzero(m)
+        idx = np.flatnonzero(r.covers(voc, cols))
         rew = cols["reward"][idx]
         ok = ~np.isnan(rew)
         by_module = {

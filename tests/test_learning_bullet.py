@@ -36,11 +36,8 @@ def test_short_run_walks_forward_at_half_the_oracle(run):
 
 def _covered(net, rule):
     """Records (rewarded) where the rule's premise and conclusion hold."""
-    voc, cols = net.vocabulary_, net.experience_.columns(rewarded_only=True)
-    symbols = voc.symbol_table[cols["neuron"], cols["output"]]
-    m = voc.mask(rule.conclusion, cols["neuron"], cols["inputs"], symbols)
-    for p in rule.premise:
-        m &= voc.mask(p, cols["neuron"], cols["inputs"], symbols)
+    cols = net.experience_.columns(rewarded_only=True)
+    m = rule.covers(net.vocabulary_, cols)
     return cols["neuron"][m], cols["reward"][m]
 
 

@@ -169,12 +169,11 @@ def search(
         if p > 1:  # module 1 standing still: no cycle, nothing to refine
             per_cycle.append(max(found[first:], key=lambda vg: vg[0]))
     found.sort(key=lambda vg: -vg[0])
-    extra = [
-        (f(np.asarray(g, dtype=np.int64)), np.asarray(g, dtype=np.int64))
-        for g in extra_starts or []
-    ]
-    starts_ = found[:refine_top] + per_cycle + extra
-    best_v, best_g = _refine(f, starts_, len(starts_))
+    extra = [np.asarray(g, dtype=np.int64) for g in extra_starts or []]
+    begin = found[:refine_top] + per_cycle + [(f(g), g) for g in extra]
+    # each distinct gait once (the best gaits are also their cycle's best)
+    begin = list({(g.shape, g.tobytes()): (v, g) for v, g in begin}.values())
+    best_v, best_g = _refine(f, begin, len(begin))
     settings = dict(
         max_period=max_period,
         exhaustive_limit=exhaustive_limit,

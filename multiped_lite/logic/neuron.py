@@ -388,14 +388,10 @@ class LogicNetwork:
         cols = exp.columns(rewarded_only=True)
         if not len(cols["reward"]):
             return {}
-        neuron, inputs, reward = cols["neuron"], cols["inputs"], cols["reward"]
-        symbols = voc.symbol_table[neuron, cols["output"]]
+        reward = cols["reward"]
         out = {}
         for r in rules:
-            m = voc.mask(r.conclusion, neuron, inputs, symbols)
-            for p in r.premise:
-                m &= voc.mask(p, neuron, inputs, symbols)
-            idx = np.flatnonzero(m)[-self.recent_records :]
+            idx = np.flatnonzero(r.covers(voc, cols))[-self.recent_records :]
             if idx.size:
                 out[r.id] = float(reward[idx].mean())
         return out
@@ -486,9 +482,9 @@ class LogicNetwork:
         greedy = self._greedy_cache.get(x)
         if greedy is None:
             greedy = self._greedy_cache[x] = [n.greedy(x) for n in self.neurons_]
-        variant_active = self.variant_ is not None
-        out: list[Decision] = []
         v = self.variant_
+        variant_active = v is not None  # (a whole-cycle variant may end during this tick)
+        out: list[Decision] = []
         if v is not None and "table" in v:  # a whole-cycle variant, played open loop
             row = v["table"][v["pos"] % len(v["table"])]
             v["pos"] += 1
@@ -509,7 +505,6 @@ class LogicNetwork:
                 g: (u[2 * k] < self.epsilon, min(int(u[2 * k + 1] * L), L - 1))
                 for k, g in enumerate(groups)
             }
-            v = self.variant_
             for d in greedy:
                 t = self.groups_[d.neuron]
                 explore, lv = draws[t]
@@ -550,12 +545,7 @@ class LogicNetwork:
         if self.n_cycles_ % self.refit_every == 0:
             self.search_.fit(self.experience_)
             self._set_rules(self.search_.rules_, last_tick)
-        phases = list(
-            dict.fromkeys(
-                self._tick_obs[t] for t in range(first_tick, last_tick + 1) if t in self._tick_obs
-            )
-        )
-        span = range(first_tick, last_tick + 1)
+        phases = list(dict.fromkeys(self._tick_obs[t] for t in span if t in self._tick_obs))
         rows = [self._tick_act[t] for t in span if t in self._tick_act]
         if len(rows) != len(span):
             rows = []  # part of the cycle was not recorded here: no whole-cycle variant
@@ -599,13 +589,20 @@ class LogicNetwork:
         greedy = self.neurons_[members[0]].greedy(phase).level
         others = [lv for lv in range(voc.n_levels) if lv != greedy]
         level = others[int(rng.integers(len(others)))]
-        self.variant_ = {
+        self.variant_ = self._held_variant(label, members, phase, level)
+
+    def _held_variant(self, label: str, members, phase, level: int) -> dict:
+        """A phase variant: `members` send `level` at input `phase` for `gait_hold` cycles."""
+        return {
             "type": label,
-            "members": members,
-            "phase": phase,
-            "level": level,
+            "members": list(members),
+            "phase": tuple(phase),
+            "level": int(level),
             "cycles_left": self.gait_hold,
         }
+
+    def _group_members(self, group: str) -> list[int]:
+        return [i for i, g in enumerate(self.groups_) if g == group]
 
     def _next_in_sweep(self, phases: list[tuple[int, ...]]) -> dict | None:
         """``variant_order="sweep"``: the next untried single change of the greedy gait.
@@ -622,20 +619,14 @@ class LogicNetwork:
                 label, members, phase, level = self.variant_queue_.pop(0)
                 phase = tuple(phase)
                 if phase in phases and self.neurons_[members[0]].greedy(phase).level != level:
-                    return {
-                        "type": label,
-                        "members": list(members),
-                        "phase": phase,
-                        "level": int(level),
-                        "cycles_left": self.gait_hold,
-                    }
+                    return self._held_variant(label, members, phase, level)
         return None
 
     def _sweep_queue(self, phases: list[tuple[int, ...]]) -> list:
         groups = list(dict.fromkeys(self.groups_))
         parts = []
         if self.variant_scope in ("type", "both"):
-            parts.append([(g, [i for i, gg in enumerate(self.groups_) if gg == g]) for g in groups])
+            parts.append([(g, self._group_members(g)) for g in groups])
         if self.variant_scope in ("module", "both"):
             parts.append([(f"module {j + 1}", [j]) for j in range(self.n_neurons)])
         queue = []
@@ -663,7 +654,7 @@ class LogicNetwork:
             return f"module {j + 1}", [j]
         groups = list(dict.fromkeys(self.groups_))
         g = groups[int(rng.integers(len(groups)))]
-        return g, [i for i, gg in enumerate(self.groups_) if gg == g]
+        return g, self._group_members(g)
 
     def _cycle_variant(self, rows: list[list[int]]) -> dict:
         rng, L = self.rng_, self.vocabulary_.n_levels

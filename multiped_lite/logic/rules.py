@@ -17,6 +17,8 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .formats import FormatError, read_json, write_json
 from .predicates import (
     InputPredicate,
@@ -118,6 +120,17 @@ class Rule:
         if vocabulary.level_of(neuron, self.conclusion.symbol) is None:
             return False
         return all(vocabulary.holds(p, neuron, inputs, 0) for p in self.premise)
+
+    def covers(self, vocabulary: Vocabulary, columns: dict[str, np.ndarray]) -> np.ndarray:
+        """Mask of the records (``Experience.columns``) where premise and conclusion hold."""
+        neuron, inputs = columns["neuron"], columns["inputs"]
+        symbols = vocabulary.symbol_table[
+            neuron.astype(np.int64), columns["output"].astype(np.int64)
+        ]
+        m = vocabulary.mask(self.conclusion, neuron, inputs, symbols)
+        for p in self.premise:
+            m &= vocabulary.mask(p, neuron, inputs, symbols)
+        return m
 
     # ------------------------------------------------------------------ display
     @property
