@@ -32,6 +32,7 @@ import numpy as np
 
 from multiped_lite.faults import FaultsLike, check_faults
 from multiped_lite.robot import RobotSpec
+from multiped_lite.train import ticks_to
 
 THRESHOLD = 0.85
 METHODS = ("spi", "q-independent", "q-joint", "evolution", "evolution-restart")
@@ -77,12 +78,7 @@ def recovery_metrics(
         return out
     out["fraction_just_after"] = after[0][1] / faulty_bl_per_s
     out["fraction_after"] = after[-1][1] / faulty_bl_per_s
-    target, hit = threshold * faulty_bl_per_s, None
-    for t, v in after:
-        if v is not None and v >= target:
-            hit = t if hit is None else hit
-        else:
-            hit = None
+    hit = ticks_to(after, threshold * faulty_bl_per_s)
     out["recovery_ticks"] = None if hit is None else int(hit - at)
     return out
 

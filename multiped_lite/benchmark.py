@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from multiped_lite.train import ticks_to
+
 METHODS = ("spi", "spi-paper", "q-independent", "q-joint", "evolution", "random", "walk")
 
 
@@ -90,16 +92,6 @@ def run_one(
     return row
 
 
-def _ticks_to(curve, target) -> int | None:
-    hit = None
-    for t, v in curve:
-        if v is not None and v >= target:
-            hit = t if hit is None else hit
-        else:
-            hit = None
-    return hit
-
-
 def run_benchmark(
     sims=("lite",),
     methods=METHODS,
@@ -142,7 +134,7 @@ def run_benchmark(
         r["oracle_bl_per_s"] = o
         final = r["final_bl_per_s"]
         r["fraction_of_oracle"] = final / o if o > 0 and final is not None else None
-        r["ticks_to_85pct"] = _ticks_to(r["curve"], 0.85 * o)
+        r["ticks_to_85pct"] = ticks_to(r["curve"], 0.85 * o)
     summary = summarize(rows, spi_ticks=ticks)
     result = {
         "sims": list(sims),

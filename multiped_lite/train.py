@@ -63,13 +63,7 @@ class TrainResult:
 
     def ticks_to(self, target_bl_per_s: float) -> int | None:
         """First checked tick from which the greedy speed stays at or above the target."""
-        hit = None
-        for tick, v in self.greedy:
-            if v >= target_bl_per_s:
-                hit = tick if hit is None else hit
-            else:
-                hit = None
-        return hit
+        return ticks_to(self.greedy, target_bl_per_s)
 
     def final_greedy(self) -> float | None:
         return self.greedy[-1][1] if self.greedy else None
@@ -85,6 +79,18 @@ class TrainResult:
         if k == 0:
             return 0.0
         return float((f[-1] - f[-1 - k]) / self.body_length_m / (k * self.tick_s))
+
+
+def ticks_to(curve, target: float) -> int | None:
+    """First tick of a [(tick, value), ...] curve from which the value stays at or above
+    `target` to the end (None: never; a None value counts as below)."""
+    hit = None
+    for tick, v in curve:
+        if v is not None and v >= target:
+            hit = tick if hit is None else hit
+        else:
+            hit = None
+    return hit
 
 
 def train(
