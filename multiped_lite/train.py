@@ -65,6 +65,26 @@ class TrainResult:
         """First checked tick from which the greedy speed stays at or above the target."""
         return ticks_to(self.greedy, target_bl_per_s)
 
+    def extended(self, ticks: int) -> TrainResult:
+        """This result made room for `ticks` ticks in all (to continue the run)."""
+        import dataclasses
+
+        def grow(a):
+            out = np.zeros((ticks, *a.shape[1:]), dtype=a.dtype)
+            out[: len(a)] = a
+            return out
+
+        arrays = {k: grow(getattr(self, k)) for k in ("obs", "actions", "progress_m", "forward_m")}
+        return dataclasses.replace(
+            self,
+            ticks=ticks,
+            cycles=list(self.cycles),
+            greedy=list(self.greedy),
+            rules_first_seen=dict(self.rules_first_seen),
+            faults_at=dict(self.faults_at),
+            **arrays,
+        )
+
     def final_greedy(self) -> float | None:
         return self.greedy[-1][1] if self.greedy else None
 
@@ -193,7 +213,9 @@ class _Loop:
         if past:
             self.eval_env.unwrapped.set_faults(self.res.faults_at[max(past)], persist=True)
 
-    def run(self, obs, start: int, progress: bool | None) -> TrainResult:
+    def run(self, obs, start: int, progress: bool | None, on_tick=None) -> TrainResult:
+        """Ticks `start`..`res.ticks` from input `obs`; ``on_tick(t)`` after each tick. The
+        input after the last tick is kept in ``self.obs`` (to continue)."""
         env, controller, res = self.env, self.controller, self.res
         observe_step = getattr(controller, "observe_step", None)
         bar = _progress_bar(res.ticks - start + 1, progress)
@@ -224,10 +246,13 @@ class _Loop:
                 from multiped_lite.checkpoint import save_checkpoint
 
                 save_checkpoint(self.ckpt_path, self, t)
+            if on_tick is not None:
+                on_tick(t)
             if bar is not None:
                 bar.update(1)
         if bar is not None:
             bar.close()
+        self.obs = obs
         res.rules_first_seen = dict(getattr(controller, "first_seen_", {}))
         return res
 

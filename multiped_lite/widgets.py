@@ -582,7 +582,7 @@ class GaitPlayer(_Displayable):
 class TrainingDashboard(_Displayable):
     """Train a `LogicNetwork` online on ``env`` and watch it learn.
 
-    `run` is `train.train`'s loop (same seed, same ticks: bitwise the same run) that redraws
+    `run` drives `train.train`'s loop (same seed, same ticks: bitwise the same run) and redraws
     every ``update_every`` ticks: greedy and walked speed, rule counts (general / specific)
     and the current greedy gait. Further calls of `run` continue the same run.
     ``target_bl_per_s``: a speed to draw as a dashed line (e.g. the oracle's).
@@ -616,12 +616,7 @@ class TrainingDashboard(_Displayable):
         self.target_bl_per_s = target_bl_per_s
         self.tick = 0
         self._obs = None
-        self.obs: list = []
-        self.actions: list = []
-        self.progress_m: list[float] = []
-        self.forward_m: list[float] = []
-        self.cycles: list[dict] = []
-        self.greedy: list[tuple[int, float]] = []
+        self._res = None  # the run so far (a train.TrainResult)
         self.counts: list[tuple[int, int, int]] = []  # (tick, general, specific) on change
         self.decisions: list[list[Decision]] = []
         self._build()
@@ -629,36 +624,65 @@ class TrainingDashboard(_Displayable):
     def run(self, ticks: int, update_every: int = 50):
         """Train ``ticks`` more ticks, redrawing every ``update_every``; returns the
         `TrainResult` of the whole run so far."""
-        from multiped_lite.policy import evaluate
+        from multiped_lite.train import _Loop
 
         for name, v in (("ticks", ticks), ("update_every", update_every)):
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
                 raise ValueError(f"{name}={v!r} must be a positive integer")
         env, net = self.env, self.network
-        if self._obs is None:
-            self._obs, _ = env.reset(seed=self.seed)
-        obs = self._obs
         end = self.tick + ticks
-        for t in range(self.tick + 1, end + 1):
-            a = net.act(obs, t)
-            self.obs.append(np.asarray(obs, dtype=np.int64).copy())
-            self.actions.append(np.asarray(a, dtype=np.int64).copy())
+        first = self._res is None
+        res = self._empty(end) if first else self._res.extended(end)
+        self._res = res
+        loop = _Loop(env, net, res, self.eval_every, self.eval_env, None, None)
+        if first:
+            self._obs, _ = env.reset(seed=self.seed)
+            loop.switch_faults(0)
+        n_cycles = len(res.cycles)
+
+        def on_tick(t: int) -> None:
+            nonlocal n_cycles
             if self.record_decisions:
                 self.decisions.append(list(net.decisions_))
-            obs, r, _, _, info = env.step(a)
-            if info["cycle"] is not None:
-                self.cycles.append(info["cycle"])
-                net.observe_cycle(**info["cycle"])
-                self._count(t)
-            self.progress_m.append(float(r))
-            self.forward_m.append(float(info["forward_m"]))
             self.tick = t
-            if self.eval_every and (t % self.eval_every == 0 or t == end):
-                self.greedy.append((t, evaluate(self.eval_env, net.greedy_action).bl_per_s))
+            if len(res.cycles) != n_cycles:
+                n_cycles = len(res.cycles)
+                self._count(t)
             if t % update_every == 0 or t == end:
                 self._update()
-        self._obs = obs
+
+        loop.run(self._obs, self.tick + 1, False, on_tick)
+        self._obs = loop.obs
         return self.result()
+
+    def _empty(self, ticks: int):
+        from multiped_lite.train import TrainResult
+
+        base, n = self.env.unwrapped, self.network.n_neurons
+        return TrainResult(
+            sim=base.sim_name,
+            pattern=base.robot.pattern,
+            seed=self.seed,
+            ticks=ticks,
+            obs=np.zeros((ticks, 2), dtype=np.int64),
+            actions=np.zeros((ticks, n), dtype=np.int64),
+            progress_m=np.zeros(ticks),
+            forward_m=np.zeros(ticks),
+            tick_s=base.robot.tick_s,
+            body_length_m=base.robot.body_length_m,
+        )
+
+    @property
+    def greedy(self) -> list[tuple[int, float]]:
+        return [] if self._res is None else self._res.greedy
+
+    @property
+    def cycles(self) -> list[dict]:
+        return [] if self._res is None else self._res.cycles
+
+    @property
+    def forward_m(self) -> np.ndarray:
+        return np.zeros(0) if self._res is None else self._res.forward_m[: self.tick]
 
     def _counts_now(self) -> tuple[int, int]:
         """(general, specific) accepted rules now; type- and module-specific are specific."""
@@ -673,24 +697,7 @@ class TrainingDashboard(_Displayable):
 
     def result(self):
         """The run so far as a `train.TrainResult` (with ``decisions`` per tick)."""
-        from multiped_lite.train import TrainResult
-
-        base, n = self.env.unwrapped, self.network.n_neurons
-        res = TrainResult(
-            sim=base.sim_name,
-            pattern=base.robot.pattern,
-            seed=self.seed,
-            ticks=self.tick,
-            obs=np.array(self.obs, dtype=np.int64).reshape(-1, 2),
-            actions=np.array(self.actions, dtype=np.int64).reshape(-1, n),
-            progress_m=np.array(self.progress_m),
-            forward_m=np.array(self.forward_m),
-            cycles=list(self.cycles),
-            greedy=list(self.greedy),
-            rules_first_seen=dict(self.network.first_seen_),
-            tick_s=base.robot.tick_s,
-            body_length_m=base.robot.body_length_m,
-        )
+        res = self._empty(0) if self._res is None else self._res.extended(self.tick)
         res.decisions = self.decisions if self.record_decisions else None
         return res
 
