@@ -74,9 +74,7 @@ class _RuleIndex:
         self.decision_values = values or {}  # rule id -> value that decides (default: estimate)
         self.cache: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, tuple]] = {}
         self.entries: list[tuple[Rule, int, str | None, dict[int, int], int]] = []
-        if rules is None:
-            return
-        for r in rules:
+        for r in rules or ():
             if r.is_root and not use_roots:
                 continue
             neuron = next((p.j - 1 for p in r.premise if isinstance(p, NeuronPredicate)), -1)
@@ -84,37 +82,60 @@ class _RuleIndex:
             conds = {p.k - 1: p.value for p in r.premise if isinstance(p, InputPredicate)}
             sym = vocabulary.symbol_index.get(r.conclusion.symbol, -1)
             self.entries.append((r, neuron, mtype, conds, sym))
+        self._arrays()
+
+    def _arrays(self) -> None:
+        """The entries as arrays, most specific first; then the higher estimate; then the
+        lower id (the order in which a rule decides a level)."""
+        voc = self.vocabulary
+        ent = sorted(self.entries, key=lambda e: (-e[0].specificity, -e[0].estimate, e[0].id))
+        R, n = len(ent), voc.n_neurons
+        self.ranked = [e[0] for e in ent]
+        dv = self.decision_values
+        self.ranked_values = np.array([dv.get(r.id, r.estimate) for r in self.ranked], float)
+        self.cond_on = np.zeros((R, voc.n_inputs), bool)
+        self.cond_value = np.zeros((R, voc.n_inputs), np.int64)
+        self.scope = np.zeros((R, n), bool)  # the rule speaks about neuron i
+        self.level = np.full((R, n), -1, np.int64)  # neuron i's level of its conclusion
+        ntypes = np.array(voc.neuron_types)
+        for q, (_, j, mtype, conds, sym) in enumerate(ent):
+            for k, v in conds.items():
+                self.cond_on[q, k] = True
+                self.cond_value[q, k] = v
+            self.scope[q] = (ntypes == mtype) if mtype is not None else True
+            if j >= 0:
+                self.scope[q] &= np.arange(n) == j
+            eq = voc.symbol_table == sym
+            has = eq.any(axis=1)
+            self.level[q] = np.where(has, eq.argmax(axis=1), -1)
 
     def values(self, neuron: int, inputs: tuple[int, ...]) -> tuple[np.ndarray, tuple]:
         """Predicted reward per level (nan if no rule) and the deciding rule per level."""
         key = (neuron, inputs)
         hit = self.cache.get(key)
-        if hit is not None:
-            return hit
+        if hit is None:
+            self._fill(inputs)
+            hit = self.cache[key]
+        return hit
+
+    def _fill(self, inputs: tuple[int, ...]) -> None:
+        """:meth:`values` of every neuron for ``inputs`` (one pass over the rules)."""
         voc = self.vocabulary
-        syms = voc.symbol_table[neuron]
-        ntype = voc.neuron_types[neuron]
-        best: list[Rule | None] = [None] * voc.n_levels
-        for r, j, mtype, conds, sym in self.entries:
-            if j >= 0 and j != neuron:
-                continue
-            if mtype is not None and mtype != ntype:
-                continue
-            if any(inputs[k] != v for k, v in conds.items()):
-                continue
-            hits = np.flatnonzero(syms == sym)
-            if not hits.size:
-                continue
-            lv = int(hits[0])
-            b = best[lv]
-            # most specific first; then the higher estimate; then the lower id
-            if b is None or (r.specificity, r.estimate, -r.id) > (b.specificity, b.estimate, -b.id):
-                best[lv] = r
-        dv = self.decision_values
-        vals = np.array([np.nan if b is None else dv.get(b.id, b.estimate) for b in best])
-        out = (vals, tuple(best))
-        self.cache[key] = out
-        return out
+        L = voc.n_levels
+        x = np.asarray(inputs, np.int64)
+        applies = np.all(~self.cond_on | (self.cond_value == x), axis=1)
+        hit = (applies[:, None] & self.scope)[:, :, None] & (
+            self.level[:, :, None] == np.arange(L)
+        )  # rule q decides level l of neuron i if it is the first such q
+        ranked = self.ranked
+        if not ranked:
+            hit = np.zeros((1, *hit.shape[1:]), bool)
+        found = hit.any(axis=0)
+        first = hit.argmax(axis=0)
+        vals = np.where(found, self.ranked_values[first] if ranked else 0.0, np.nan)
+        for i in range(voc.n_neurons):
+            best = tuple(ranked[first[i, lv]] if found[i, lv] else None for lv in range(L))
+            self.cache[(i, inputs)] = (vals[i], best)
 
 
 class LogicNeuron:
@@ -171,14 +192,18 @@ class LogicNeuron:
         if d is not None:
             return d
         vals, rules = self._index.values(self.index, inputs)
-        if np.all(np.isnan(vals)):
+        vl = vals.tolist()
+        lv = -1  # the highest value, ties: the lowest level (np.nanargmax)
+        for k, v in enumerate(vl):
+            if v == v and (lv < 0 or v > vl[lv]):
+                lv = k
+        if lv < 0:
             lv, rule, reason = default_level, None, "no rule"
-            sym = self.vocabulary.symbol(self.index, lv) if 0 <= lv < len(vals) else "?"
+            sym = self.vocabulary.symbol(self.index, lv) if 0 <= lv < len(vl) else "?"
         else:
-            lv = int(np.nanargmax(vals))  # ties: the lowest level
             rule, reason = rules[lv], "rule"
             sym = self.vocabulary.symbol(self.index, lv)
-        d = Decision(self.index, inputs, lv, sym, rule, tuple(float(v) for v in vals), reason)
+        d = Decision(self.index, inputs, lv, sym, rule, tuple(vl), reason)
         self._greedy_cache[key] = d
         return d
 

@@ -16,8 +16,10 @@ single record this reduces to the usual two-sample tests:
   implementations of SPI with binary outcomes.
 
 Everything is vectorized over candidate rules: a group is a 0/1 mask over *cells* (distinct
-(neuron, inputs, output) combinations) and the per-cycle sums needed by the sandwich come
-from cell x cell Gram matrices computed once per experience.
+(neuron, inputs, output) combinations). The per-cycle sums needed by the sandwich come from
+cell x cell Gram matrices (:func:`compare_groups`) or from any other source of the same sums
+(:func:`compare_sums`; the SPI search takes them from cycle patterns, see
+:mod:`.statistics`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy import stats
 
-__all__ = ["TESTS", "GroupComparison", "compare_groups"]
+__all__ = ["TESTS", "GroupComparison", "compare_groups", "compare_sums"]
 
 TESTS = ("mannwhitney", "welch", "fisher")
 
@@ -84,14 +86,43 @@ def compare_groups(
     def rd(A, B):
         return np.einsum("ij,ij->i", A, B)
 
+    q = (rd(S1nn, K1), rd(S0nn, K0), rd(S1nn, K0))
+    # G_vn[a, b] = Σ_c v_a n_b: Σ_c s1 n1, Σ_c s0 n0, Σ_c s1 n0, Σ_c s0 n1
+    b = (rd(S1vn, K1), rd(S0vn, K0), rd(S1vn, K0), rd(S0vn, K1))
+    a = (rd(S1vv, K1), rd(mask_product(K0, G_vv), K0), rd(S1vv, K0))
+    return compare_sums(n1, n0, K1 @ sum_v, K0 @ sum_v, q, b, a, test, shift, rows)
+
+
+def compare_sums(
+    n1: np.ndarray,
+    n0: np.ndarray,
+    s1: np.ndarray,
+    s0: np.ndarray,
+    q: tuple,
+    b: tuple,
+    a: tuple,
+    test: str = "mannwhitney",
+    shift: float = 0.0,
+    rows: np.ndarray | None = None,
+) -> GroupComparison:
+    """The tests of :func:`compare_groups` from the per-cycle sums of the two groups.
+
+    With n_g(c) the records of group g in cycle c and s_g(c) the sum of their (centered)
+    test values: ``n1, n0`` records and ``s1, s0`` value sums of each group;
+    ``q = (Σ_c n1², Σ_c n0², Σ_c n1 n0)``, ``b = (Σ_c s1 n1, Σ_c s0 n0, Σ_c s1 n0,
+    Σ_c s0 n1)``, ``a = (Σ_c s1², Σ_c s0², Σ_c s1 s0)``; arrays over the compared rows.
+    """
+    if test not in TESTS:
+        raise ValueError(f"test must be one of {TESTS}, got {test!r}")
+    q11, q00, q10 = q
+    b11, b00, b10, b01 = b
+    a11, a00, a10 = a
     with np.errstate(divide="ignore", invalid="ignore"):
-        m1, m0 = (K1 @ sum_v) / n1, (K0 @ sum_v) / n0
-        q11, q00, q10 = rd(S1nn, K1), rd(S0nn, K0), rd(S1nn, K0)
+        m1, m0 = s1 / n1, s0 / n0
         eff1, eff0 = n1**2 / q11, n0**2 / q00
-        uu1 = rd(S1vv, K1) - 2 * m1 * rd(S1vn, K1) + m1**2 * q11
-        uu0 = rd(mask_product(K0, G_vv), K0) - 2 * m0 * rd(S0vn, K0) + m0**2 * q00
-        # Σ_c s1 s0, Σ_c s1 n0, Σ_c n1 s0  (G_vn[a, b] = Σ_c v_a n_b)
-        uu10 = rd(S1vv, K0) - m0 * rd(S1vn, K0) - m1 * rd(S0vn, K1) + m1 * m0 * q10
+        uu1 = a11 - 2 * m1 * b11 + m1**2 * q11
+        uu0 = a00 - 2 * m0 * b00 + m0**2 * q00
+        uu10 = a10 - m0 * b10 - m1 * b01 + m1 * m0 * q10
         c1 = eff1 / (eff1 - 1)  # small-sample correction, as n/(n-1) for a variance
         c0 = eff0 / (eff0 - 1)
         v1 = np.maximum(uu1, 0) / n1**2 * c1

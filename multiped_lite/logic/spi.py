@@ -40,18 +40,19 @@ from .predicates import (
     Vocabulary,
 )
 from .rules import Rule, RuleSet
-from .significance import TESTS, compare_groups, mask_product
+from .significance import TESTS, GroupComparison, compare_groups, mask_product
+from .statistics import EVIDENCE, CycleStatistics
 
 __all__ = ["EvidenceTable", "SPISearch"]
-
-EVIDENCE = ("cycle", "record")
 
 
 class EvidenceTable:
     """Sufficient statistics of an experience: cells, per-cell sums, per-cycle Gram matrices.
 
     A *cell* is a distinct (neuron, inputs, output level) combination; every predicate is a
-    0/1 mask over cells, so any rule's statistics are a few matrix products.
+    0/1 mask over cells, so any rule's statistics are a few matrix products. Built from
+    all records at once (the search's ``incremental=False`` path and the reference of
+    :class:`~.statistics.CycleEvidence`).
     """
 
     def __init__(
@@ -153,6 +154,7 @@ class EvidenceTable:
         self.vocabulary = voc
         self.test = test
         self._pred_masks: dict[Predicate, np.ndarray] = {}
+        self._rule_masks: dict[tuple, np.ndarray] = {}
 
     def _pair_gram(self, inv, cyc, vc, m, sizes) -> None:
         """Gram matrices by enumerating the record pairs of every cycle (small data)."""
@@ -194,11 +196,23 @@ class EvidenceTable:
             m &= self.predicate_mask(p)
         return m
 
+    def rule_mask(self, key: tuple) -> np.ndarray:
+        """Float cell mask of the rule ``key = (premises, conclusion)`` (cached)."""
+        m = self._rule_masks.get(key)
+        if m is None:
+            m = self._rule_masks[key] = self.mask(key[0], key[1]).astype(float)
+        return m
+
     def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(records, mean reward) of each row of a (k x cells) 0/1 mask matrix."""
         n = masks @ self.cnt
         with np.errstate(divide="ignore", invalid="ignore"):
             return n, (masks @ self.sum_r) / n
+
+    def split(self, idx: np.ndarray, K1: np.ndarray) -> _GramSplit:
+        """Refinements ``K1`` (rows: 0/1 over the parent's cells ``idx``) against the rest
+        of the parent: support and, on demand, the one-sided test (Gram blocks)."""
+        return _GramSplit(self, idx, K1)
 
     def block(self, idx: np.ndarray) -> dict[str, np.ndarray]:
         """Per-cell sums and Gram matrices restricted to the cells ``idx``."""
@@ -222,6 +236,26 @@ class EvidenceTable:
             return np.where(q > 0, n**2 / q, 0.0)
 
 
+class _GramSplit:
+    """:meth:`EvidenceTable.split`: the statistics from the parent's Gram-matrix block."""
+
+    def __init__(self, ev: EvidenceTable, idx: np.ndarray, K1: np.ndarray) -> None:
+        self.ev, self.K1, self.blk = ev, K1, ev.block(idx)
+        self.support = ev.support(K1, self.blk)
+
+    def compare(self, rows: np.ndarray) -> GroupComparison:
+        """All rows compared, p-values computed for ``rows`` only (1 for the others)."""
+        blk, K1 = self.blk, self.K1
+        G = (blk["G_vv"], blk["G_vn"], blk["G_nn"])
+        return compare_groups(
+            K1, 1.0 - K1, blk["cnt"], blk["sum_v"], *G, self.ev.test, self.ev.shift, rows=rows
+        )
+
+    def p_values(self, rows: np.ndarray) -> np.ndarray:
+        """One-sided p-values of the rows ``rows`` (1 for the others)."""
+        return self.compare(rows).p_value
+
+
 @dataclass
 class _Node:
     premise: tuple
@@ -232,6 +266,18 @@ class _Node:
     p: float | None
     parent_key: tuple | None
     level: int
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    """A refinement: key (premise set, conclusion), sorted premise, sort key, and the keys
+    of its generalizations (sub-rules)."""
+
+    key: tuple
+    premise: tuple
+    conclusion: OutputPredicate
+    order: tuple
+    generalizations: list
 
 
 def _key(premise, conclusion) -> tuple:
@@ -256,6 +302,12 @@ class SPISearch:
     min_gain : a refinement must beat its parent's estimate by more than this.
     max_depth : maximum number of premise predicates (None: no limit).
     binarize_at : reward threshold of the Fisher test (default: median reward).
+    incremental : keep the experience's statistics between fits and add only the cycles
+        closed since (:mod:`.statistics`; default). False rebuilds an
+        :class:`EvidenceTable` from all records at every fit (the reference; same rules up
+        to rounding in the p-values). The Fisher test always rebuilds: it rounds deflated
+        counts to integers, and exact half-integers (integer-structured data) would be
+        decided by rounding. An implementation switch, not a hyperparameter.
 
     Attributes after :meth:`fit`: ``rules_`` (RuleSet), ``n_candidates_`` (refinements with
     enough support), ``n_tests_`` (significance tests run), ``fit_seconds_``.
@@ -272,6 +324,7 @@ class SPISearch:
         min_gain: float = 0.0,
         max_depth: int | None = None,
         binarize_at: float | None = None,
+        incremental: bool = True,
     ) -> None:
         self.vocabulary = vocabulary
         self.test = test
@@ -281,6 +334,14 @@ class SPISearch:
         self.min_gain = min_gain
         self.max_depth = max_depth
         self.binarize_at = binarize_at
+        self.incremental = incremental
+        self._statistics: CycleStatistics | None = None
+        self._structure_cache: dict | None = None
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_statistics"] = None  # a cache, rebuilt from the experience at the next fit
+        return state
 
     def get_params(self) -> dict:
         return {
@@ -350,6 +411,38 @@ class SPISearch:
                 out.append((*premise, p))
         return out
 
+    def _structure(self) -> dict:
+        """Caches of what depends on the vocabulary only (kept across fits)."""
+        c = getattr(self, "_structure_cache", None)
+        if c is None or c["vocabulary"] is not self.vocabulary or len(c["order"]) > 100_000:
+            c = self._structure_cache = {"vocabulary": self.vocabulary, "order": {}, "cands": {}}
+        return c
+
+    def _order(self, premise, conclusion) -> tuple:
+        """Sort key of a rule: output symbol, then premise."""
+        cache = self._structure()["order"]
+        k = (premise, conclusion)
+        o = cache.get(k)
+        if o is None:
+            sym = self.vocabulary.output_predicates.index(conclusion)
+            o = cache[k] = (sym, tuple(sorted(p.sort_key() for p in premise)))
+        return o
+
+    def _candidates(self, premise: tuple, conclusion: OutputPredicate) -> list[_Candidate]:
+        """The refinements of an accepted rule with their keys and generalizations."""
+        cache = self._structure()["cands"]
+        out = cache.get((premise, conclusion))
+        if out is None:
+            out = []
+            for prem in self._refinements(premise, conclusion):
+                k = _key(prem, conclusion)
+                # generalizations in the iteration order of this key's premise set
+                gens = [_key(g, conclusion) for g in self._generalizations(tuple(k[0]))]
+                srt = _sorted(prem)
+                out.append(_Candidate(k, srt, conclusion, self._order(srt, conclusion), gens))
+            cache[(premise, conclusion)] = out
+        return out
+
     def _generalizations(self, premise: tuple) -> list[tuple]:
         out = [tuple(q for q in premise if q != p) for p in premise]
         if self.vocabulary.type_predicates_enabled:
@@ -367,27 +460,17 @@ class SPISearch:
             raise ValueError("alpha must be in (0, 1)")
         t0 = time.perf_counter()
         voc = self.vocabulary
-        ev = EvidenceTable(voc, experience, self.test, self.evidence, self.binarize_at)
+        if self.incremental and self.test != "fisher":
+            st = getattr(self, "_statistics", None)
+            if st is None or st.vocabulary is not voc:
+                st = self._statistics = CycleStatistics(voc)
+            st.update(experience)
+            ev = st.evidence(self.test, self.evidence, self.binarize_at)
+        else:
+            ev = EvidenceTable(voc, experience, self.test, self.evidence, self.binarize_at)
         self.evidence_ = ev
-        sym_order = {p: k for k, p in enumerate(voc.output_predicates)}
-
-        order_cache: dict[tuple, tuple] = {}
-        mask_cache: dict[tuple, np.ndarray] = {}
-
-        def order(premise, conclusion):
-            k = (premise, conclusion)
-            o = order_cache.get(k)
-            if o is None:
-                o = (sym_order[conclusion], tuple(sorted(p.sort_key() for p in premise)))
-                order_cache[k] = o
-            return o
-
-        def kmask(k: tuple) -> np.ndarray:
-            m = mask_cache.get(k)
-            if m is None:
-                m = ev.mask(k[0], k[1]).astype(float)
-                mask_cache[k] = m
-            return m
+        kmask = ev.rule_mask
+        order = self._order
 
         est_cache: dict[tuple, tuple[float, float]] = {}
 
@@ -418,20 +501,19 @@ class SPISearch:
         level = 0
         while frontier:
             level += 1
-            cands: dict[tuple, tuple] = {}
+            cands: dict[tuple, _Candidate] = {}
             for node in frontier:
                 if self.max_depth is not None and len(node.premise) >= self.max_depth:
                     continue
-                for prem in self._refinements(node.premise, node.conclusion):
-                    k = _key(prem, node.conclusion)
-                    if k not in tested and k not in cands:
-                        cands[k] = (_sorted(prem), node.conclusion)
+                for c in self._candidates(node.premise, node.conclusion):
+                    if c.key not in tested and c.key not in cands:
+                        cands[c.key] = c
             if not cands:
                 break
-            items = sorted(cands.items(), key=lambda kv: order(*kv[1]))
+            items = sorted(cands.items(), key=lambda kv: kv[1].order)
             tested.update(cands)
             keys = [k for k, _ in items]
-            gens = {k: [_key(g, k[1]) for g in self._generalizations(tuple(k[0]))] for k in keys}
+            gens = {k: c.generalizations for k, c in items}
             estimates(keys + [g for k in keys for g in gens[k]])
             # parent: accepted generalization with the highest estimate
             rows, parents, screened = [], [], []
@@ -465,29 +547,17 @@ class SPISearch:
             for par, js in by_parent.items():
                 idx = np.flatnonzero(kmask(par))
                 K1 = np.array([kmask(keys[rows[j]])[idx] for j in js])
-                K0 = 1.0 - K1
-                blk = ev.block(idx)
-                sup_js = ev.support(K1, blk)
+                split = ev.split(idx, K1)
+                sup_js = split.support
                 sup[js] = sup_js
                 ok = sup_js >= self.min_support
                 n_candidates += int(np.count_nonzero(ok))
                 sel = np.flatnonzero(ok & np.array([screened[j] for j in js]))
                 if not len(sel):
                     continue
-                cmp = compare_groups(
-                    K1,
-                    K0,
-                    blk["cnt"],
-                    blk["sum_v"],
-                    blk["G_vv"],
-                    blk["G_vn"],
-                    blk["G_nn"],
-                    self.test,
-                    ev.shift,
-                    rows=sel,
-                )
+                p_sel = split.p_values(sel)
                 for q in sel:
-                    pval[js[q]] = cmp.p_value[q]
+                    pval[js[q]] = p_sel[q]
                     enough_list.append(js[q])
             enough = sorted(enough_list)
             n_tests += len(enough)
@@ -496,7 +566,7 @@ class SPISearch:
             for j in enough:
                 if cmp_p[j] < self.alpha:
                     k = keys[rows[j]]
-                    prem, concl = cands[k]
+                    prem, concl = cands[k].premise, cands[k].conclusion
                     n_k, e_k = est_cache[k]
                     node = _Node(
                         prem,
