@@ -1,7 +1,7 @@
 """Methods × seeds × robots under one tick-budget accounting, run in parallel processes.
 
 Every simulated control tick a learner uses counts: the online learners (SPI, Q-learning,
-random) use one per training tick; the evolution strategy uses every tick of every
+hill climbing, random) use one per training tick; the evolution strategy uses every tick of every
 evaluation of every population member. The greedy speed of each learner is measured on
 a separate copy of the robot every `eval_every` ticks (measuring is free for all of them).
 Each run is seeded and independent of the others and of the order they run in.
@@ -19,7 +19,16 @@ import numpy as np
 
 from multiped_lite.train import ticks_to
 
-METHODS = ("spi", "spi-paper", "q-independent", "q-joint", "evolution", "random", "walk")
+METHODS = (
+    "spi",
+    "spi-paper",
+    "q-independent",
+    "q-joint",
+    "evolution",
+    "hillclimb",
+    "random",
+    "walk",
+)
 
 
 def _curve_at(points: list[tuple[int, float]], ticks: list[int]) -> list[tuple[int, float]]:
@@ -66,6 +75,14 @@ def run_one(
         evo = evolve(env, ticks, seed=seed)
         marks = list(range(eval_every, ticks + 1, eval_every)) or [ticks]
         row["curve"] = _curve_at(evo.curve, marks)
+    elif method == "hillclimb":
+        from multiped_lite.baselines.hillclimb import HillClimb
+
+        env = make_env(sim, spec=spec)
+        hc = HillClimb(pattern, spec.n_levels, random_state=seed)
+        res = train(env, hc, ticks, seed=seed, eval_every=eval_every)
+        row["curve"] = res.greedy
+        row["controller_ms_per_tick"] = res.controller_ms_per_tick
     elif method == "random":
         from multiped_lite.baselines.simple import RandomPolicy
 
@@ -102,14 +119,20 @@ def run_benchmark(
     eval_every: int = 50,
     workers: int | None = None,
     out: str | Path | None = None,
+    merge: bool = False,
 ) -> dict:
-    """Run every (sim, method, pattern, seed); summarize medians and spreads per method."""
+    """Run every (sim, method, pattern, seed); summarize medians and spreads per method.
+
+    `merge`: add these runs to the ``benchmark.json`` already in `out` (same ticks and
+    baseline factor), replacing the runs of the same (method, sim, pattern, seed).
+    """
     from multiped_lite.baselines.oracle import oracle
     from multiped_lite.robot import RobotSpec
 
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
+    old = previous_result(Path(out), ticks, baseline_factor) if merge and out is not None else None
     oracles = {(s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in sims for p in patterns}
     jobs, skipped = [], []
     for sim in sims:
@@ -135,6 +158,18 @@ def run_benchmark(
         final = r["final_bl_per_s"]
         r["fraction_of_oracle"] = final / o if o > 0 and final is not None else None
         r["ticks_to_85pct"] = ticks_to(r["curve"], 0.85 * o)
+    if old is not None:
+        new = {(r["method"], r["sim"], r["pattern"], r["seed"]) for r in rows}
+        kept = [
+            r for r in old["runs"] if (r["method"], r["sim"], r["pattern"], r["seed"]) not in new
+        ]
+        rows = kept + rows
+        methods = list(dict.fromkeys([*old["methods"], *methods]))
+        sims = list(dict.fromkeys([*old["sims"], *sims]))
+        patterns = list(dict.fromkeys([*old["patterns"], *patterns]))
+        oracles = {**{tuple(k.split("/", 1)): v for k, v in old["oracles"].items()}, **oracles}
+        skipped = [*old["skipped"], *skipped]
+        seeds = max(seeds, old["seeds"])
     summary = summarize(rows, spi_ticks=ticks)
     result = {
         "sims": list(sims),
@@ -151,6 +186,25 @@ def run_benchmark(
     if out is not None:
         _write(Path(out), result)
     return result
+
+
+def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
+    """The benchmark already written to `out` (None if there is none), checked to match."""
+    path = out / "benchmark.json"
+    if not path.exists():
+        return None
+    try:
+        old = json.loads(path.read_text())
+        have = (old["ticks"], old["baseline_factor"])
+        old["runs"], old["methods"], old["oracles"]  # noqa: B018 (fields a merge needs)
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"cannot merge into {path}: not a benchmark result ({e})") from None
+    if have != (ticks, baseline_factor):
+        raise ValueError(
+            f"cannot merge into {path}: it has ticks={have[0]}, baseline factor={have[1]}; "
+            f"this run has ticks={ticks}, baseline factor={baseline_factor}"
+        )
+    return old
 
 
 def summarize(rows: list[dict], spi_ticks: int) -> list[dict]:

@@ -25,6 +25,7 @@ VERSION = 1
 CONTROLLERS = {
     "LogicNetwork": "multiped_lite.logic.neuron",
     "QLearning": "multiped_lite.baselines.qlearning",
+    "HillClimb": "multiped_lite.baselines.hillclimb",
     "RandomPolicy": "multiped_lite.baselines.simple",
 }
 

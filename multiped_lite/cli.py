@@ -79,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--baseline-factor", type=_positive_int, default=20, help="baselines' budget")
     b.add_argument("--workers", type=_positive_int, default=None, help="parallel processes")
     b.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
+    b.add_argument(
+        "--merge", action="store_true", help="add these runs to the benchmark.json in --out"
+    )
     a = sub.add_parser("adapt", help="learn, break a module during the run, measure recovery")
     a.add_argument("--sim", default="lite", help="simulator: lite (2.5D, fast) or bullet (3D)")
     a.add_argument("--pattern", default="SLSLSL", help="module types front to back")
@@ -173,6 +176,13 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             RobotSpec(pattern=p)
         except ValueError as e:
             raise CliError(str(e)) from None
+    if args.merge:
+        from multiped_lite.benchmark import previous_result
+
+        try:  # before hours of runs, not after
+            previous_result(args.out, args.ticks, args.baseline_factor)
+        except ValueError as e:
+            raise CliError(str(e)) from None
     result = run_benchmark(
         sims,
         methods,
@@ -182,6 +192,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         args.baseline_factor,
         workers=args.workers,
         out=args.out,
+        merge=args.merge,
     )
 
     print(markdown_table(result["summary"]), end="")
