@@ -23,7 +23,7 @@ Ticks are counted from 1 (the first `env.step`); tick 0 is the pose after reset.
 
 from __future__ import annotations
 
-CYCLE_RULES = ("start", "return")
+CYCLE_RULES = ("start", "return", "period")
 DIVISORS = ("paper", "ticks")
 CAPPED_REWARDS = ("formula", "zero")
 
@@ -42,6 +42,10 @@ class StepCycleReward:
         ``"start"`` (the paper): a cycle closes when module 1 is at `start_level`.
         ``"return"``: it closes when module 1 is back at the level it had when the cycle
         began, so gaits that never visit level 0 are rewarded too (DESIGN.md §3).
+        ``"period"``: it closes when module 1's (level, previous level) — the network's
+        input — is back at the pair it had when the cycle began: one period of a periodic
+        gait, so every tick of a steady gait gets the same reward (a deviation, see the
+        README).
     divisor:
         ``"paper"``: r = S / (ticks - 1), as printed in the paper; ``"ticks"``: r = S / ticks,
         the plain distance per tick. Empty steps get 0 either way.
@@ -79,7 +83,8 @@ class StepCycleReward:
         """Start bookkeeping at tick 0 with module 1 at `level` and the body at `x`."""
         self.t0 = 0
         self.x0 = float(x)
-        self.cycle_level = int(level) if self.cycle_rule == "return" else self.start_level
+        self.cycle_level = int(level) if self.cycle_rule != "start" else self.start_level
+        self.level = self.cycle_prev = int(level)  # module 1's last level; the pair's second
         self.last = None
 
     def update(self, tick: int, level: int, x: float) -> dict | None:
@@ -88,7 +93,12 @@ class StepCycleReward:
         Returns the cycle that this tick closes, as a dict (first/last tick, ticks,
         distance S, r, empty, capped), or None.
         """
-        closes = int(level) == self.cycle_level
+        level, prev = int(level), self.level
+        self.level = level
+        if self.cycle_rule == "period":
+            closes = (level, prev) == (self.cycle_level, self.cycle_prev)
+        else:
+            closes = level == self.cycle_level
         capped = not closes and tick - self.t0 >= self.max_cycle_ticks
         if not (closes or capped):
             return None
@@ -109,7 +119,7 @@ class StepCycleReward:
             "capped": capped,
         }
         self.t0, self.x0 = int(tick), float(x)
-        if self.cycle_rule == "return":
-            self.cycle_level = int(level)
+        if self.cycle_rule in ("return", "period"):
+            self.cycle_level, self.cycle_prev = level, prev
         self.last = cycle
         return cycle

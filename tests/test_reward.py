@@ -97,3 +97,32 @@ def test_return_rule_after_a_cap_starts_from_the_current_level():
 def test_bad_parameters(kwargs, word):
     with pytest.raises(ValueError, match=word):
         StepCycleReward(**kwargs)
+
+
+def test_period_rule_closes_once_per_period_of_the_input_pair():
+    # module 1 (at level 1 after reset) plays 1, 1, 0 again and again: level 1 recurs
+    # within the period, so the "return" rule splits a period into an empty step and a
+    # 2-tick cycle with twice the reward per tick; "period" waits for the (level, previous
+    # level) pair of the cycle start and rewards every tick alike
+    trace = [(lv, 0.01 * t) for t, lv in enumerate([1, 1, 0] * 4, start=1)]
+    ret = run(StepCycleReward(cycle_rule="return", divisor="ticks"), trace, level0=1)
+    assert {(c["ticks"], round(c["r"], 6)) for c in ret[1:]} == {(1, 0.0), (2, 0.01)}
+    per = run(StepCycleReward(cycle_rule="period", divisor="ticks"), trace, level0=1)
+    assert [(c["first_tick"], c["last_tick"]) for c in per[2:]] == [(3, 5), (6, 8), (9, 11)]
+    assert all(c["r"] == pytest.approx(0.01) and not c["empty"] for c in per[2:])
+
+
+def test_period_rule_standing_still_and_cap():
+    # holding one level repeats the pair every tick: empty 1-tick cycles, r = 0
+    still = run(StepCycleReward(cycle_rule="period"), [(0, 0.0)] * 3, level0=0)
+    assert [(c["ticks"], c["r"], c["empty"]) for c in still] == [(1, 0.0, True)] * 3
+    # from reset (pair (0, 0)) a 2-tick gait 1, 2, 1, 2 never comes back to (0, 0): the
+    # first cycle is capped, then every cycle is one period from the pair at the cap
+    trace = [(lv, 0.01 * t) for t, lv in enumerate([1, 2] * 5, start=1)]
+    per = run(StepCycleReward(cycle_rule="period", max_cycle_ticks=4), trace, level0=0)
+    assert [(c["first_tick"], c["last_tick"], c["capped"]) for c in per] == [
+        (1, 4, True),
+        (5, 6, False),
+        (7, 8, False),
+        (9, 10, False),
+    ]
