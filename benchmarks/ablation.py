@@ -26,6 +26,11 @@ KIT_ENV, KIT_NET = VARIANTS["kit"]["env"], VARIANTS["kit"]["net"]
 ABLATIONS: dict[str, tuple[dict, dict]] = {
     "kit": ({}, {}),
     "paper (literal)": (VARIANTS["paper"]["env"], VARIANTS["paper"]["net"]),
+    "kit until 2026-12 (cycle: back at its first level; S / (ticks - 1))": (
+        {"cycle_rule": "return", "reward_divisor": "paper"},
+        {},
+    ),
+    "cycle rule: module 1 back at the cycle's first level": ({"cycle_rule": "return"}, {}),
     "paper cycle rule (start level)": ({"cycle_rule": "start"}, {}),
     "shared output symbols": ({}, {"output_symbols": "shared"}),
     "exploration per neuron": ({}, {"exploration": "neuron"}),
@@ -34,7 +39,7 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "type predicates": ({}, {"type_predicates": True}),
     "welch t-test": ({}, {"test": "welch"}),
     "record-level evidence (naive)": ({}, {"evidence": "record"}),
-    "divisor = ticks": ({"reward_divisor": "ticks"}, {}),
+    "paper divisor S / (ticks - 1)": ({"reward_divisor": "paper"}, {}),
     "capped cycles get 0": ({"capped_reward": "zero"}, {}),
     "greedy rests where no rule applies": ({}, {"greedy_fallback": "level0"}),
     "roots decide too": ({}, {"use_roots": True}),

@@ -8,8 +8,9 @@ Two variants of the learner:
   divisor. DESIGN.md §3 measured that it learns nothing; it is kept for comparison.
 * ``"kit"`` — the deviations that make it learn (each documented in the README):
   type-specific output symbols, exploration shared per module type plus whole-gait variants
-  held for several cycles, cycles that close when module 1 returns to the level it had at
-  the cycle start.
+  held for several cycles, and a step cycle that is one period of module 1's motion (it
+  closes when module 1's (level, previous level) pair is back where the cycle began) with
+  the reward S / ticks, so every tick of a steady gait earns that gait's speed.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ VARIANTS: dict[str, dict] = {
         "net": {"output_symbols": "shared", "exploration": "neuron"},
     },
     "kit": {
-        "env": {"cycle_rule": "return", "reward_divisor": "paper"},
+        "env": {"cycle_rule": "period", "reward_divisor": "ticks"},
         "net": {"output_symbols": "typed", "exploration": "gait"},
     },
 }
