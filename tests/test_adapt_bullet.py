@@ -38,12 +38,12 @@ def test_the_fault_switches_on_in_3d_during_the_run():
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "measured with the kit learner, seed 0, target = the walk with module 4 mirrored: "
-        "300+300 ticks (this test) ends at 0.00 of the target, 13 new general rules, none "
-        "naming a module; 500+500: 0.61, 7 general, none naming a module; 750+750: 0.61, "
-        "3 general, none naming a module; never recovered. The kit explores per module "
-        "type, so module 4 never acts apart from modules 2 and 6 and an i=4 rule cannot "
-        "beat the shared ones."
+        "measured with the kit learner (period rule), seed 0, target = the walk with module "
+        "4 mirrored: 300+300 ticks (this test) ends at 0.79 of the target, 7 new general "
+        "rules, none naming a module; 500+500: 0.79, 12 general; 750+750: 0.79, 9 general; "
+        "never at 85%. (Before the period rule: 0.00, 0.61, 0.61.) The kit explores per "
+        "module type, so module 4 never acts apart from modules 2 and 6 and an i=4 rule "
+        "cannot beat the shared ones."
     ),
 )
 def test_reversed_l_motor_recovers_with_rules_for_that_module_only():
