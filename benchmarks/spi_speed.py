@@ -54,10 +54,12 @@ def experience(n_records: int, seed: int = 0):
 def time_fit(n_records: int, repeats: int) -> dict:
     voc = Vocabulary(PATTERN, 3)
     exp = experience(n_records)
-    search = SPISearch(voc)
-    search.fit(exp)  # warm-up
+    SPISearch(voc).fit(exp)  # warm-up
     times = []
     for _ in range(repeats):
+        # a fresh search each time: its statistics are built from all records (a search
+        # kept across fits only adds the new cycles, see multiped_lite.logic.statistics)
+        search = SPISearch(voc)
         t0 = time.perf_counter()
         search.fit(exp)
         times.append(time.perf_counter() - t0)
