@@ -280,10 +280,13 @@ class RuleSet:
     # ------------------------------------------------------------------ display
     def __repr__(self) -> str:
         acc = self.accepted()
-        n_spec = sum(not r.is_general for r in acc)
+        n_gen = sum(r.scope == "general" for r in acc)
+        n_type = sum(r.module is None and r.module_type is not None for r in acc)
+        per_type = f", {n_type} per type" if n_type else ""
         return (
             f"RuleSet({len(self.roots())} roots, {len(acc)} accepted rules "
-            f"({len(acc) - n_spec} general, {n_spec} specific), {len(self.leaves())} maximal)"
+            f"({n_gen} general{per_type}, {len(acc) - n_gen - n_type} specific), "
+            f"{len(self.leaves())} maximal)"
         )
 
     def tree(self, show_roots_without_children: bool = False) -> str:

@@ -215,6 +215,10 @@ def test_type_predicates_put_type_rules_between_general_and_module(seed):
         parent = rules[r.parent]
         assert parent.scope == "type L"
         assert rules[parent.parent].scope == "general"
+    acc = rules.accepted()
+    n_type = sum(r.scope.startswith("type") for r in acc)
+    n_gen = sum(r.scope == "general" for r in acc)
+    assert n_type and f"({n_gen} general, {n_type} per type, {len(spec)} specific)" in repr(rules)
 
 
 def test_shared_symbols_mix_types_in_general_rules():
