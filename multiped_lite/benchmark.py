@@ -188,6 +188,20 @@ def run_benchmark(
     return result
 
 
+# the fields of a result that a merge reads
+_MERGED = (
+    "sims",
+    "methods",
+    "patterns",
+    "seeds",
+    "ticks",
+    "baseline_factor",
+    "oracles",
+    "skipped",
+    "runs",
+)
+
+
 def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
     """The benchmark already written to `out` (None if there is none), checked to match."""
     path = out / "benchmark.json"
@@ -195,10 +209,12 @@ def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
         return None
     try:
         old = json.loads(path.read_text())
-        have = (old["ticks"], old["baseline_factor"])
-        old["runs"], old["methods"], old["oracles"]  # noqa: B018 (fields a merge needs)
-    except (ValueError, KeyError, TypeError) as e:
+        missing = sorted(set(_MERGED) - set(old))
+    except (ValueError, TypeError) as e:
         raise ValueError(f"cannot merge into {path}: not a benchmark result ({e})") from None
+    if missing:
+        raise ValueError(f"cannot merge into {path}: not a benchmark result (no {missing})")
+    have = (old["ticks"], old["baseline_factor"])
     if have != (ticks, baseline_factor):
         raise ValueError(
             f"cannot merge into {path}: it has ticks={have[0]}, baseline factor={have[1]}; "

@@ -87,6 +87,27 @@ def test_benchmark_is_independent_of_parallelism(tmp_path):
     assert all(r["ticks"] == 80 for r in evo), "baselines get baseline_factor x the budget"
 
 
+def test_benchmark_merge_adds_methods_and_replaces_reruns(tmp_path):
+    kw = dict(sims=("lite",), patterns=("SL",), seeds=2, ticks=40, baseline_factor=2)
+    first = run_benchmark(methods=("random", "walk"), workers=1, out=tmp_path, **kw)
+    merged = run_benchmark(methods=("walk", "hillclimb"), workers=1, out=tmp_path, merge=True, **kw)
+    assert merged["methods"] == ["random", "walk", "hillclimb"]
+    keys = sorted((r["method"], r["seed"]) for r in merged["runs"])
+    assert keys == sorted((m, s) for m in ("random", "walk", "hillclimb") for s in range(2))
+
+    def runs_of(result, method):  # (as stored: JSON has lists where a run has tuples)
+        return json.loads(json.dumps([r for r in result["runs"] if r["method"] == method]))
+
+    assert runs_of(first, "random") == runs_of(merged, "random"), "kept as they were"
+    assert {s["method"] for s in merged["summary"]} == {"random", "walk", "hillclimb"}
+    on_disk = json.loads((tmp_path / "benchmark.json").read_text())
+    assert len(on_disk["runs"]) == 6
+    with pytest.raises(ValueError, match="ticks=40"):
+        run_benchmark(methods=("walk",), out=tmp_path, merge=True, **{**kw, "ticks": 60})
+    (tmp_path / "benchmark.json").write_text("{}")
+    assert main(["benchmark", "--methods", "walk", "--out", str(tmp_path), "--merge"]) == 2
+
+
 def test_cli_errors(capsys):
     assert main(["reproduce", "--sim", "ode"]) == 2
     assert main(["reproduce", "--variant", "magic"]) == 2

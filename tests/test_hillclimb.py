@@ -17,7 +17,7 @@ class _Watched(HillClimb):
     def observe_step(self, obs, reward, info):
         before = (self.trial_ is not None, self.value_, self.n_adopted_, self._left)
         on_trial, value, adopted, left = before
-        measured = self._counting and left == 1
+        measured = self._stage == "measure" and left == 1
         super().observe_step(obs, reward, info)
         if measured and on_trial:
             self.log.append((self._sum, value, self.n_adopted_ > adopted))

@@ -213,23 +213,13 @@ def test_mid_ranks_are_rankdata():
     assert np.array_equal(_mid_ranks(r, w), stats.rankdata(np.repeat(r, w))[np.cumsum(w) - 1])
 
 
-def test_resumed_network_rebuilds_its_statistics_and_continues_bitwise():
+def test_resumed_network_rebuilds_its_statistics_and_continues_bitwise(drive):
     """No window: the uninterrupted network updates its statistics cycle by cycle, the
     resumed twin rebuilds them from the saved experience; rules stay identical."""
     import copy
     import json
 
     from multiped_lite.logic.toys import SyncToy
-
-    def drive(net, env, obs, ticks):
-        acts = []
-        for t in ticks:
-            a = net.act(obs, t)
-            acts.append(a)
-            obs, _, _, _, info = env.step(a)
-            if info["cycle"]:
-                net.observe_cycle(**info["cycle"])
-        return np.array(acts), obs
 
     env = SyncToy(random_state=2)
     net = LogicNetwork("SLSLSL", 3, env.input_sizes, random_state=2)

@@ -63,7 +63,6 @@ class HillClimb:
         self._stage, self._left, self._sum = "settle", self.settle, 0.0
         self._phases: list[tuple[int, int]] = []  # inputs seen while measuring
         self._last_phases: list[tuple[int, int]] = []
-        self._counting = False
         return self
 
     @property
@@ -74,8 +73,7 @@ class HillClimb:
         x = (int(obs[0]), int(obs[1]))
         if self._stage == "settle" and self._left <= 0:
             self._stage, self._left, self._sum, self._phases = "measure", self.measure, 0.0, []
-        self._counting = self._stage == "measure"
-        if self._counting:
+        if self._stage == "measure":
             self._phases.append(x)
         return self.playing[x].copy()
 
@@ -85,7 +83,7 @@ class HillClimb:
     def observe_step(self, obs, reward: float, info: dict) -> None:
         """After `env.step`: count the tick's forward progress, switch tables when due."""
         self._left -= 1
-        if not self._counting:
+        if self._stage != "measure":  # the stage act() played this tick in
             return
         self._sum += float(reward)
         if self._left > 0:
@@ -141,7 +139,6 @@ class HillClimb:
             "sum": self._sum,
             "phases": [list(p) for p in self._phases],
             "last_phases": [list(p) for p in self._last_phases],
-            "counting": self._counting,
             "on_trial": self.trial_ is not None,
         }
         arrays = {"table": self.table_}
@@ -165,7 +162,6 @@ class HillClimb:
         self._stage, self._left, self._sum = state["stage"], int(state["left"]), state["sum"]
         self._phases = [tuple(p) for p in state["phases"]]
         self._last_phases = [tuple(p) for p in state["last_phases"]]
-        self._counting = bool(state["counting"])
 
     def __repr__(self) -> str:
         return (

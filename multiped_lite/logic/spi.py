@@ -41,12 +41,12 @@ from .predicates import (
 )
 from .rules import Rule, RuleSet
 from .significance import TESTS, GroupComparison, compare_groups, mask_product
-from .statistics import EVIDENCE, CycleStatistics
+from .statistics import EVIDENCE, CellMasks, CycleStatistics
 
 __all__ = ["EvidenceTable", "SPISearch"]
 
 
-class EvidenceTable:
+class EvidenceTable(CellMasks):
     """Sufficient statistics of an experience: cells, per-cell sums, per-cycle Gram matrices.
 
     A *cell* is a distinct (neuron, inputs, output level) combination; every predicate is a
@@ -181,33 +181,12 @@ class EvidenceTable:
         self.G_vn = (Mv @ MnT).toarray()
         self.G_vv = (Mv @ Mv.T.tocsc()).toarray()
 
-    def predicate_mask(self, pred: Predicate) -> np.ndarray:
-        """Boolean mask over cells where ``pred`` holds."""
-        m = self._pred_masks.get(pred)
-        if m is None:
-            m = self.vocabulary.mask(pred, self.cell_neuron, self.cell_inputs, self.cell_symbol)
-            self._pred_masks[pred] = m
-        return m
-
-    def mask(self, premise, conclusion: OutputPredicate) -> np.ndarray:
-        """Cell mask of a rule (premise and conclusion hold)."""
-        m = self.predicate_mask(conclusion).copy()
-        for p in premise:
-            m &= self.predicate_mask(p)
-        return m
-
     def rule_mask(self, key: tuple) -> np.ndarray:
         """Float cell mask of the rule ``key = (premises, conclusion)`` (cached)."""
         m = self._rule_masks.get(key)
         if m is None:
             m = self._rule_masks[key] = self.mask(key[0], key[1]).astype(float)
         return m
-
-    def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(records, mean reward) of each row of a (k x cells) 0/1 mask matrix."""
-        n = masks @ self.cnt
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return n, (masks @ self.sum_r) / n
 
     def split(self, idx: np.ndarray, K1: np.ndarray) -> _GramSplit:
         """Refinements ``K1`` (rows: 0/1 over the parent's cells ``idx``) against the rest

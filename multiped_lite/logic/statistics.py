@@ -31,7 +31,7 @@ from .experience import Experience
 from .predicates import OutputPredicate, Predicate, Vocabulary
 from .significance import TESTS, GroupComparison, compare_sums
 
-__all__ = ["CycleStatistics", "CycleEvidence", "Split"]
+__all__ = ["CellMasks", "CycleStatistics", "CycleEvidence", "Split"]
 
 EVIDENCE = ("cycle", "record")
 _DENSE_SPACE = 1 << 22  # cell keys up to this are mapped with an array, beyond with a dict
@@ -316,7 +316,35 @@ class CycleStatistics:
         return CycleEvidence(self, test, evidence, binarize_at)
 
 
-class CycleEvidence:
+class CellMasks:
+    """Rule masks and estimates over cells, shared by the evidence of a fit (this module's
+    :class:`CycleEvidence` and :class:`~.spi.EvidenceTable`). Needs ``vocabulary``,
+    ``cell_neuron``, ``cell_inputs``, ``cell_symbol``, ``cnt``, ``sum_r`` and a dict
+    ``_pred_masks``."""
+
+    def predicate_mask(self, pred: Predicate) -> np.ndarray:
+        """Boolean mask over cells where ``pred`` holds."""
+        m = self._pred_masks.get(pred)
+        if m is None:
+            m = self.vocabulary.mask(pred, self.cell_neuron, self.cell_inputs, self.cell_symbol)
+            self._pred_masks[pred] = m
+        return m
+
+    def mask(self, premise, conclusion: OutputPredicate) -> np.ndarray:
+        """Cell mask of a rule (premise and conclusion hold)."""
+        m = self.predicate_mask(conclusion).copy()
+        for p in premise:
+            m &= self.predicate_mask(p)
+        return m
+
+    def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(records, mean reward) of each row of a (k x cells) 0/1 mask matrix."""
+        n = masks @ self.cnt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return n, (masks @ self.sum_r) / n
+
+
+class CycleEvidence(CellMasks):
     """One fit's view of :class:`CycleStatistics`, with the interface of
     :class:`~.spi.EvidenceTable` (cells in key order, per-cell sums, estimates, support)
     and :meth:`split` computed from the cycle patterns."""
@@ -379,21 +407,6 @@ class CycleEvidence:
         self._pred_masks: dict[Predicate, np.ndarray] = {}
 
     # ------------------------------------------------------------------ masks, estimates
-    def predicate_mask(self, pred: Predicate) -> np.ndarray:
-        """Boolean mask over cells where ``pred`` holds."""
-        m = self._pred_masks.get(pred)
-        if m is None:
-            m = self.vocabulary.mask(pred, self.cell_neuron, self.cell_inputs, self.cell_symbol)
-            self._pred_masks[pred] = m
-        return m
-
-    def mask(self, premise, conclusion: OutputPredicate) -> np.ndarray:
-        """Cell mask of a rule (premise and conclusion hold)."""
-        m = self.predicate_mask(conclusion).copy()
-        for p in premise:
-            m &= self.predicate_mask(p)
-        return m
-
     def rule_mask(self, key: tuple) -> np.ndarray:
         """Float cell mask of the rule ``key = (premises, conclusion)``, kept across fits
         while the cells stay the same."""
@@ -404,12 +417,6 @@ class CycleEvidence:
                 cache.clear()
             m = cache[key] = self.mask(key[0], key[1]).astype(float)
         return m
-
-    def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(records, mean reward) of each row of a (k x cells) 0/1 mask matrix."""
-        n = masks @ self.cnt
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return n, (masks @ self.sum_r) / n
 
     # ------------------------------------------------------------------ cycle sums
     def _symbol_of(self, idx: np.ndarray) -> int:

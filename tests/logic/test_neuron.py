@@ -166,20 +166,10 @@ def test_fit_on_given_experience_and_rule_history():
     "options",
     [{}, {"variant_scope": "both", "variant_order": "sweep", "variant_credit": "variant"}],
 )
-def test_checkpoint_state_resumes_bitwise(tmp_path, options):
+def test_checkpoint_state_resumes_bitwise(tmp_path, options, drive):
     """get_params / state_dict / load_state_dict (the checkpoint protocol of train.py)."""
     import copy
     import json
-
-    def drive(net, env, obs, ticks):
-        acts = []
-        for t in ticks:
-            a = net.act(obs, t)
-            acts.append(a)
-            obs, _, _, _, info = env.step(a)
-            if info["cycle"]:
-                net.observe_cycle(**info["cycle"])
-        return np.array(acts), obs
 
     env = SyncToy(random_state=5)
     net = LogicNetwork(
