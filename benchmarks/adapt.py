@@ -57,6 +57,8 @@ def summarize(rows: list[dict]) -> list[dict]:
             return None if np.all(np.isnan(v)) else float(np.nanmedian(v))
 
         rec = [r["recovery_ticks"] for r in rs if r["recovery_ticks"] is not None]
+        back = [r.get("recovery_ticks_to_before") for r in rs]
+        back = [t for t in back if t is not None]
         s = {
             "fault": fault,
             "method": method,
@@ -69,6 +71,8 @@ def summarize(rows: list[dict]) -> list[dict]:
             "seeds_recovered": len(rec),
             "seeds_recovered_within_1000": sum(1 for t in rec if t <= WITHIN),
             "recovery_ticks_median": float(np.median(rec)) if rec else None,
+            "seeds_back_to_before_within_1000": sum(1 for t in back if t <= WITHIN),
+            "back_to_before_ticks_median": float(np.median(back)) if back else None,
         }
         if "specific_rules_for_fault_module" in rs[0]:
             s["fault_module_rules_median"] = med("specific_rules_for_fault_module")
@@ -87,8 +91,9 @@ def markdown_table(summary: list[dict]) -> str:
     lines = [
         "| fault | method | seeds | ticks before / after the fault | before (of healthy oracle) "
         "| just after | final (of faulty oracle) | seeds recovered | within 1000 ticks "
-        "| median recovery ticks | new rules naming the faulty module / others (median) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| median recovery ticks | back to 85% of its own level within 1000 (median ticks) "
+        "| new rules naming the faulty module / others (median) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summary:
         rules = "—"
@@ -103,7 +108,9 @@ def markdown_table(summary: list[dict]) -> str:
             f"| {f(s['fraction_before_median'])} | {f(s['fraction_just_after_median'])} "
             f"| {f(s['fraction_after_median'])} | {s['seeds_recovered']}/{s['seeds']} "
             f"| {s['seeds_recovered_within_1000']}/{s['seeds']} "
-            f"| {f(s['recovery_ticks_median'], '{:.0f}')} | {rules} |"
+            f"| {f(s['recovery_ticks_median'], '{:.0f}')} "
+            f"| {s.get('seeds_back_to_before_within_1000', 0)}/{s['seeds']} "
+            f"({f(s.get('back_to_before_ticks_median'), '{:.0f}')}) | {rules} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -199,7 +206,9 @@ def write(result: dict, out: Path) -> None:
         f"{seeds[-1]}; baselines {result['baseline_factor']}x both budgets). Oracle healthy "
         f"{result['oracle_healthy_bl_per_s']:.4f} BL/s; "
         + ", ".join(f"{f} {v:.4f}" for f, v in faulty.items())
-        + ". Recovered: greedy speed back and staying at >= 85% of the faulty oracle.\n\n"
+        + ". Recovered: greedy speed back and staying at >= 85% of the faulty oracle. Back to "
+        "its own level: staying at >= 85% of the fraction of the oracle it had before the "
+        "fault.\n\n"
     )
     md = head + markdown_table(result["summary"])
     out.with_suffix(".md").write_text(md)

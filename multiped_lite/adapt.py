@@ -11,6 +11,11 @@ It measures:
 * ``recovery_ticks`` — ticks from the fault to the first greedy check from which the speed
   stays at or above 85% of the faulty oracle to the end of the run (None: never). A policy
   that is already good enough on the faulty robot "recovers" at the first check after it;
+* ``recovery_ticks_to_before`` — the same with the bar at 85% of what the learner had before
+  the fault (``fraction_before`` of the faulty oracle): a learner below the oracle can still
+  show that it adapts;
+* ``kept_apart`` — modules the network kept apart from their type after they stopped
+  following their commands (``LogicNetwork(separate_on="mismatch")``), with the tick;
 * the rules accepted after the fault (``rules_after_fault``): per module named by the
   premise (``i=j``), per type (``type(i)=T``) and general; ``specific_rules_for_fault_module``
   (premise names a faulty module) and ``specific_rules_elsewhere`` (names another module).
@@ -70,6 +75,7 @@ def recovery_metrics(
         "fraction_just_after": None,
         "fraction_after": None,
         "recovery_ticks": None,
+        "recovery_ticks_to_before": None,
         "recovery_threshold": threshold,
     }
     if before and healthy_bl_per_s and healthy_bl_per_s > 0:
@@ -80,6 +86,10 @@ def recovery_metrics(
     out["fraction_after"] = after[-1][1] / faulty_bl_per_s
     hit = ticks_to(after, threshold * faulty_bl_per_s)
     out["recovery_ticks"] = None if hit is None else int(hit - at)
+    if out["fraction_before"] is not None and out["fraction_before"] > 0:
+        bar = threshold * min(out["fraction_before"], 1.0) * faulty_bl_per_s
+        hit = ticks_to(after, bar)
+        out["recovery_ticks_to_before"] = None if hit is None else int(hit - at)
     return out
 
 
@@ -132,6 +142,11 @@ def fault_rules(rule_spans: dict[str, list[list]], at: int, fault_modules) -> di
         "rules_at_fault": len(at_fault),
         "rules_at_fault_kept": len(kept),
     }
+
+
+def kept_apart(net) -> list[dict]:
+    """The modules (1-based) a network kept apart from their type, and from which tick."""
+    return [{"module": j + 1, "tick": t} for j, t in getattr(net, "separated_", [])]
 
 
 def _oracles(sim, spec, faults, healthy, faulty, settings):
@@ -218,6 +233,7 @@ def adapt(
     }
     summary.update(recovery_metrics(res.greedy, at, healthy, faulty))
     summary.update(fault_rules(net.rule_spans_, at, modules))
+    summary["kept_apart"] = kept_apart(net)
     summary.update(
         {
             "rule_acceptances": rule_acceptances(net.rule_spans_),
@@ -259,6 +275,9 @@ def plot_adaptation(summary: dict, ax=None):
     ax.axvline(at, color="C3", lw=1.2, label=f"fault {summary['fault']}")
     if summary.get("recovery_ticks") is not None:
         ax.axvline(at + summary["recovery_ticks"], color="C2", lw=1, ls="-.", label="recovered")
+    for k, a in enumerate(summary.get("kept_apart", [])):
+        label = "kept apart: " + ", ".join(f"module {b['module']}" for b in summary["kept_apart"])
+        ax.axvline(a["tick"], color="C1", lw=1, ls=":", label=label if k == 0 else None)
     lo = min(0.0, float(np.nanmin(curve[:, 1])) if len(curve) else 0.0)
     ax.set_ylim(lo - 0.02, max(h, f) * 1.15)
     modules = set(summary.get("fault_modules", []))
@@ -339,6 +358,7 @@ def run_method(
         res = train(env, net, ticks, seed=seed, eval_every=eval_every, faults_at=schedule)
         modules = sorted({f.module for f in check_faults(faults, spec) if f.module is not None})
         row.update(fault_rules(net.rule_spans_, at, modules))
+        row["kept_apart"] = kept_apart(net)
         row["curve"] = res.greedy
     elif method.startswith("q-"):
         from multiped_lite.baselines.qlearning import QLearning

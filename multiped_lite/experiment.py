@@ -31,7 +31,7 @@ VARIANTS: dict[str, dict] = {
     },
     "kit": {
         "env": {"cycle_rule": "period", "reward_divisor": "ticks"},
-        "net": {"output_symbols": "typed", "exploration": "gait"},
+        "net": {"output_symbols": "typed", "exploration": "gait", "separate_on": "mismatch"},
     },
 }
 

@@ -229,6 +229,24 @@ class Experience:
     def clear(self) -> None:
         self._start = self._stop = 0
 
+    def forget(self, neurons, before_tick: int) -> int:
+        """Drop the records of ``neurons`` (0-based) from ticks before ``before_tick`` (e.g.
+        a module's history from before it broke). Returns how many were dropped."""
+        sl = slice(self._start, self._stop)
+        drop = np.isin(self._neuron[sl], np.asarray(list(neurons), np.int64)) & (
+            self._tick[sl] < before_tick
+        )
+        n = int(np.count_nonzero(drop))
+        if n:
+            keep = np.flatnonzero(~drop) + self._start
+            m = len(keep)
+            for name in ("_tick", "_neuron", "_inputs", "_output", "_reward", "_cycle"):
+                a = getattr(self, name)
+                a[self._start : self._start + m] = a[keep]
+            self._stop = self._start + m
+            self.n_dropped += n
+        return n
+
     # ------------------------------------------------------------------ views
     def columns(self, rewarded_only: bool = False) -> dict[str, np.ndarray]:
         """The columns as a dict of arrays (copies when ``rewarded_only``)."""

@@ -35,6 +35,7 @@ GREEDY_FALLBACKS = ("roots", "level0")
 VARIANT_SCOPES = ("type", "module", "both")
 VARIANT_ORDERS = ("random", "sweep")
 VARIANT_CREDITS = ("all", "variant")
+SEPARATE_ON = ("never", "mismatch")
 
 
 @dataclass(frozen=True)
@@ -69,8 +70,10 @@ class _RuleIndex:
         vocabulary: Vocabulary,
         use_roots: bool,
         values: dict[int, float] | None = None,
+        separate=(),
     ) -> None:
         self.vocabulary = vocabulary
+        self.separate = tuple(separate)  # neurons kept apart: only rules naming them apply
         self.decision_values = values or {}  # rule id -> value that decides (default: estimate)
         self.cache: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, tuple]] = {}
         self.entries: list[tuple[Rule, int, str | None, dict[int, int], int]] = []
@@ -105,6 +108,8 @@ class _RuleIndex:
             self.scope[q] = (ntypes == mtype) if mtype is not None else True
             if j >= 0:
                 self.scope[q] &= np.arange(n) == j
+            elif self.separate:
+                self.scope[q, list(self.separate)] = False
             eq = voc.symbol_table == sym
             has = eq.any(axis=1)
             self.level[q] = np.where(has, eq.argmax(axis=1), -1)
@@ -270,6 +275,13 @@ class LogicNetwork:
     variant_credit : ``"all"`` records of a variant's cycles get its reward; ``"variant"``
         only the changed outputs do (the others are no evidence).
     test, alpha, min_support, evidence, min_gain, max_depth : of the SPI search.
+    separate_on : ``"never"`` (paper) or ``"mismatch"``: a module whose measured level
+        (``info["levels"]``, passed to :meth:`observe_step`) differs from the level it was
+        sent on at least ``mismatch_rate`` of the last ``mismatch_window`` ticks no longer
+        behaves like its type: it is *kept apart* — it explores on its own, its records from
+        before the mismatch are forgotten, and its rules are learned from its own records
+        (every one names ``i=j``), while the other modules keep theirs (see
+        :meth:`separate`; a deviation from the paper, README "Deviations").
     window : keep only this many most recent records (None: all).
     refit_every : re-run the search every this many closed cycles.
     use_roots : let the root rules decide as well.
@@ -302,6 +314,9 @@ class LogicNetwork:
         evidence: str = "cycle",
         min_gain: float = 0.0,
         max_depth: int | None = None,
+        separate_on: str = "never",
+        mismatch_window: int = 20,
+        mismatch_rate: float = 0.25,
         window: int | None = None,
         refit_every: int = 1,
         use_roots: bool = False,
@@ -327,6 +342,7 @@ class LogicNetwork:
             ("variant_credit", variant_credit, VARIANT_CREDITS),
             ("greedy_fallback", greedy_fallback, GREEDY_FALLBACKS),
             ("decide_on", decide_on, DECIDE_ON),
+            ("separate_on", separate_on, SEPARATE_ON),
         ):
             if value not in choices:
                 raise ValueError(f"{name} must be one of {choices}, got {value!r}")
@@ -336,6 +352,11 @@ class LogicNetwork:
         self.variant_credit = variant_credit
         self.greedy_fallback = greedy_fallback
         self.clock_group = clock_group
+        if mismatch_window < 1 or not 0 < mismatch_rate <= 1:
+            raise ValueError("mismatch_window must be >= 1 and mismatch_rate in (0, 1]")
+        self.separate_on = separate_on
+        self.mismatch_window = int(mismatch_window)
+        self.mismatch_rate = float(mismatch_rate)
         if recent_records < 1:
             raise ValueError("recent_records must be >= 1")
         self.decide_on = decide_on
@@ -395,6 +416,12 @@ class LogicNetwork:
         self._tick_act: dict[int, list[int]] = {}  # levels sent at each tick of open cycles
         self._tick_var: dict[int, list[int]] = {}  # neurons playing a gait variant, per tick
         self._last_tick: int | None = None
+        self.separated_: list[list[int]] = []  # [neuron (0-based), tick kept apart from]
+        W = self.mismatch_window
+        self._mismatch = np.zeros((W, voc.n_neurons), bool)  # ring of the last W ticks
+        self._mismatch_tick = np.full(W, -1, np.int64)
+        self._mismatch_n = 0
+        self._sent: list[int] | None = None  # the levels sent at the last tick
         return self
 
     @property
@@ -425,7 +452,8 @@ class LogicNetwork:
         self.rules_ = rules
         values = self._recent_values(rules) if self.decide_on == "recent" else None
         self._fallback_levels = self._root_levels(rules)
-        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots, values)
+        sep = [j for j, _ in self.separated_]
+        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots, values, sep)
         self._greedy_cache: dict[tuple, list[Decision]] = {}
         for n in self.neurons_:
             n.set_rules(rules, self._index)
@@ -492,9 +520,13 @@ class LogicNetwork:
         out = np.zeros(voc.n_neurons, dtype=np.int64)
         if self.greedy_fallback != "roots":
             return out
-        best = {r.conclusion.symbol: r.estimate for r in rules.roots()}
+        best: dict = {}  # (neuron kept apart or None, symbol) -> estimate of its root
+        for r in rules.roots():
+            best[(None if r.module is None else r.module - 1, r.conclusion.symbol)] = r.estimate
+        sep = {j for j, _ in self.separated_}
         for i in range(voc.n_neurons):
-            vals = [best.get(voc.symbol(i, lv), -np.inf) for lv in range(voc.n_levels)]
+            own = i if i in sep else None
+            vals = [best.get((own, voc.symbol(i, lv)), -np.inf) for lv in range(voc.n_levels)]
             if np.isfinite(max(vals)):
                 out[i] = int(np.argmax(vals))
         return out
@@ -543,6 +575,7 @@ class LogicNetwork:
         self.experience_.record(tick, x, levels)
         self._tick_obs[tick] = x
         self._tick_act[tick] = levels.tolist()
+        self._sent = levels.tolist()
         if self.variant_credit == "variant" and variant_active:
             self._tick_var[tick] = [d.neuron for d in out if d.reason == "gait variant"]
         if len(self._tick_obs) > 10_000:  # cycles never closed: keep memory bounded
@@ -554,6 +587,53 @@ class LogicNetwork:
         return levels
 
     # ------------------------------------------------------------------ learning
+    def observe_step(self, obs, reward: float, info: dict) -> None:
+        """After a tick (`multiped_lite.train` calls it): with ``separate_on="mismatch"``,
+        compare every module's measured level ``info["levels"]`` with the level it was sent
+        and keep apart a module that no longer follows its commands (:meth:`separate`)."""
+        if self.separate_on == "never" or self._sent is None or "levels" not in info:
+            return
+        measured = np.asarray(info["levels"]).reshape(-1)
+        if measured.shape[0] != self.n_neurons:
+            n = measured.shape[0]
+            raise ValueError(f"info['levels'] has {n} modules, the network {self.n_neurons}")
+        W = self.mismatch_window
+        k = self._mismatch_n % W
+        self._mismatch[k] = measured != np.asarray(self._sent)
+        self._mismatch_tick[k] = self._last_tick
+        self._mismatch_n += 1
+        need = max(1, int(np.ceil(self.mismatch_rate * W)))
+        apart = {j for j, _ in self.separated_}
+        for j in np.flatnonzero(self._mismatch.sum(axis=0) >= need):
+            if int(j) not in apart:
+                self.separate(int(j), int(self._mismatch_tick[self._mismatch[:, j]].min()))
+
+    def separate(self, neuron: int, since_tick: int) -> None:
+        """Keep module ``neuron`` (0-based) apart from its type from ``since_tick`` on.
+
+        Its records before that tick describe a module that no longer exists and are
+        forgotten; it becomes its own exploration group (explores and plays gait variants on
+        its own); the search gives it roots of its own and learns its rules from its own
+        records (all name ``i=j``), while the general and type rules keep being learned from
+        the others. The rules are refitted at once.
+        """
+        if not 0 <= neuron < self.n_neurons:
+            raise ValueError(f"neuron {neuron} outside 0..{self.n_neurons - 1}")
+        if neuron in {j for j, _ in self.separated_}:
+            return
+        self.separated_.append([int(neuron), int(since_tick)])
+        self._apply_separation()
+        self.experience_.forget([neuron], since_tick)
+        self.variant_ = None  # a held variant was measured on the robot before the change
+        self.variant_queue_ = []
+        self.search_.fit(self.experience_)
+        self._set_rules(self.search_.rules_, self._last_tick)
+
+    def _apply_separation(self) -> None:
+        for j, _ in self.separated_:
+            self.groups_[j] = f"module {j + 1}"
+        self.search_.separate = tuple(sorted(j for j, _ in self.separated_))
+
     def observe_cycle(self, first_tick: int, last_tick: int, r: float, **info) -> int:
         """A step cycle closed: reward ticks ``first..last`` with ``r``, update the rules.
 
@@ -711,6 +791,9 @@ class LogicNetwork:
         "clock_group",
         "decide_on",
         "recent_records",
+        "separate_on",
+        "mismatch_window",
+        "mismatch_rate",
         "test",
         "alpha",
         "min_support",
@@ -750,8 +833,14 @@ class LogicNetwork:
             "tick_var": [[t, a] for t, a in self._tick_var.items()],
             "last_tick": self._last_tick,
             "rule_spans": self.rule_spans_,
+            "separated": self.separated_,
+            "mismatch_n": self._mismatch_n,
+            "sent": self._sent,
         }
-        return state, {f"exp.{k}": a for k, a in arrays.items()}
+        out = {f"exp.{k}": a for k, a in arrays.items()}
+        out["net.mismatch"] = self._mismatch.astype(np.uint8)
+        out["net.mismatch_tick"] = self._mismatch_tick.copy()
+        return state, out
 
     def load_state_dict(self, state: dict, arrays: dict[str, np.ndarray]) -> None:
         """Restore a :meth:`state_dict` (into a network built with the same parameters)."""
@@ -761,6 +850,17 @@ class LogicNetwork:
         if self.experience_.n_inputs != self.vocabulary_.n_inputs:
             raise ValueError("the saved experience does not fit this network's inputs")
         spans = {f: [list(s) for s in sp] for f, sp in state["rule_spans"].items()}
+        self.separated_ = [[int(j), int(t)] for j, t in state.get("separated", [])]
+        self._apply_separation()
+        W = self.mismatch_window
+        mm = arrays.get("net.mismatch")
+        if mm is not None:
+            if mm.shape != (W, self.n_neurons):
+                raise ValueError("the saved mismatch history does not fit this network")
+            self._mismatch = mm.astype(bool)
+            self._mismatch_tick = np.asarray(arrays["net.mismatch_tick"], np.int64).copy()
+        self._mismatch_n = int(state.get("mismatch_n", 0))
+        self._sent = state.get("sent")
         self._set_rules(RuleSet.from_dict(state["rules"]), None)
         self.rule_spans_ = spans
         self.rng_.bit_generator.state = state["rng"]

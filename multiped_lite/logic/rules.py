@@ -66,7 +66,16 @@ class Rule:
     # ------------------------------------------------------------------ structure
     @property
     def is_root(self) -> bool:
-        return not self.premise
+        """The most general rule of an output: ``∀i (Y(i) → r)``, or for a module kept apart
+        (``SPISearch(separate=...)``) its own root ``∀i (i=j, Y(i) → r)`` (no parent, no test)."""
+        if not self.premise:
+            return True
+        return (
+            self.parent is None
+            and self.p_value is None
+            and len(self.premise) == 1
+            and isinstance(self.premise[0], NeuronPredicate)
+        )
 
     @property
     def depth(self) -> int:

@@ -281,6 +281,10 @@ class SPISearch:
     min_gain : a refinement must beat its parent's estimate by more than this.
     max_depth : maximum number of premise predicates (None: no limit).
     binarize_at : reward threshold of the Fisher test (default: median reward).
+    separate : 0-based neurons kept apart (a module that no longer behaves like its type,
+        see ``LogicNetwork(separate_on=...)``): their records leave every rule that does not
+        name them, each gets roots ``∀i (i=j, output(i)=y → r)`` of its own, and its rules
+        are refined from its own records only (every such rule names ``i=j``).
     incremental : keep the experience's statistics between fits and add only the cycles
         closed since (:mod:`.statistics`; default). False rebuilds an
         :class:`EvidenceTable` from all records at every fit (the reference; same rules up
@@ -303,9 +307,11 @@ class SPISearch:
         min_gain: float = 0.0,
         max_depth: int | None = None,
         binarize_at: float | None = None,
+        separate=(),
         incremental: bool = True,
     ) -> None:
         self.vocabulary = vocabulary
+        self.separate = tuple(sorted({int(j) for j in separate}))
         self.test = test
         self.alpha = alpha
         self.min_support = min_support
@@ -331,6 +337,7 @@ class SPISearch:
             "min_gain": self.min_gain,
             "max_depth": self.max_depth,
             "binarize_at": self.binarize_at,
+            "separate": list(self.separate),
         }
 
     def __repr__(self) -> str:
@@ -439,14 +446,21 @@ class SPISearch:
             raise ValueError("alpha must be in (0, 1)")
         t0 = time.perf_counter()
         voc = self.vocabulary
+        sep = tuple(sorted({int(j) for j in getattr(self, "separate", ())}))
+        if any(not 0 <= j < voc.n_neurons for j in sep):
+            raise ValueError(f"separate={list(sep)}: neurons are 0..{voc.n_neurons - 1}")
         if self.incremental and self.test != "fisher":
             st = getattr(self, "_statistics", None)
             if st is None or st.vocabulary is not voc:
                 st = self._statistics = CycleStatistics(voc)
+            if st.separate != sep:
+                st.mask_cache.clear()  # rule masks depend on who is kept apart
+                st.separate = sep
             st.update(experience)
             ev = st.evidence(self.test, self.evidence, self.binarize_at)
         else:
             ev = EvidenceTable(voc, experience, self.test, self.evidence, self.binarize_at)
+        ev.separate = sep
         self.evidence_ = ev
         kmask = ev.rule_mask
         order = self._order
@@ -474,6 +488,18 @@ class SPISearch:
                     roots.append(node)
                     accepted[_key((), y)] = node
                     est_cache[_key((), y)] = (float(nk), float(ek))
+            for j in sep:  # the roots of a neuron kept apart
+                own = [y for y in voc.output_predicates if voc.level_of(j, y.symbol) is not None]
+                prem = (NeuronPredicate(j + 1),)
+                M = np.array([ev.mask(prem, y) for y in own], dtype=float).reshape(len(own), -1)
+                n, e = ev.estimate(M)
+                s = ev.support(M)
+                for y, nk, ek, sk in zip(own, n, e, s, strict=True):
+                    if nk > 0:
+                        node = _Node(prem, y, float(nk), float(ek), float(sk), None, None, 0)
+                        roots.append(node)
+                        accepted[_key(prem, y)] = node
+                        est_cache[_key(prem, y)] = (float(nk), float(ek))
         tested: set[tuple] = set()
         n_candidates = n_tests = 0
         frontier = list(roots)
@@ -493,6 +519,11 @@ class SPISearch:
             tested.update(cands)
             keys = [k for k, _ in items]
             gens = {k: c.generalizations for k, c in items}
+            if sep:  # a rule of a neuron kept apart is compared with its rules only
+                for k in keys:
+                    j = _neuron_of(k[0])
+                    if j in sep:
+                        gens[k] = [g for g in gens[k] if _neuron_of(g[0]) == j]
             estimates(keys + [g for k in keys for g in gens[k]])
             # parent: accepted generalization with the highest estimate
             rows, parents, screened = [], [], []
@@ -592,6 +623,11 @@ class SPISearch:
         }
         self.rules_ = RuleSet(rules, voc, meta)
         return self
+
+
+def _neuron_of(premise) -> int | None:
+    """0-based neuron named by ``i=j`` in a premise (None: none)."""
+    return next((p.j - 1 for p in premise if isinstance(p, NeuronPredicate)), None)
 
 
 def _unkey(k: tuple) -> tuple:

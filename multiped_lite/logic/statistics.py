@@ -28,7 +28,7 @@ from itertools import pairwise
 import numpy as np
 
 from .experience import Experience
-from .predicates import OutputPredicate, Predicate, Vocabulary
+from .predicates import NeuronPredicate, OutputPredicate, Predicate, Vocabulary
 from .significance import TESTS, GroupComparison, compare_sums
 
 __all__ = ["CellMasks", "CycleStatistics", "CycleEvidence", "Split"]
@@ -168,6 +168,7 @@ class CycleStatistics:
         self.patterns = [_Patterns() for _ in voc.symbols]
         self._order: np.ndarray | None = None  # slots in cell-key order
         self.mask_cache: dict = {}  # rule key -> float cell mask, valid while cells stay
+        self.separate: tuple[int, ...] = ()  # who was kept apart when the masks were made
 
     @property
     def n_cells(self) -> int:
@@ -330,11 +331,19 @@ class CellMasks:
             self._pred_masks[pred] = m
         return m
 
+    separate: tuple[int, ...] = ()  # 0-based neurons kept apart (SPISearch(separate=...))
+
     def mask(self, premise, conclusion: OutputPredicate) -> np.ndarray:
-        """Cell mask of a rule (premise and conclusion hold)."""
+        """Cell mask of a rule (premise and conclusion hold); the records of a neuron kept
+        apart count only for rules that name it."""
         m = self.predicate_mask(conclusion).copy()
+        named = None
         for p in premise:
             m &= self.predicate_mask(p)
+            if isinstance(p, NeuronPredicate):
+                named = p.j - 1
+        if self.separate and named is None:
+            m &= ~np.isin(self.cell_neuron, self.separate)
         return m
 
     def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
