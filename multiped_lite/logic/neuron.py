@@ -441,9 +441,13 @@ class LogicNetwork:
         if not len(cols["reward"]):
             return {}
         reward = cols["reward"]
+        apart = np.isin(cols["neuron"], [j for j, _ in self.separated_])
         out = {}
         for r in rules:
-            idx = np.flatnonzero(r.covers(voc, cols))[-self.recent_records :]
+            cover = r.covers(voc, cols)
+            if r.module is None:
+                cover &= ~apart  # a module kept apart counts only for rules naming it
+            idx = np.flatnonzero(cover)[-self.recent_records :]
             if idx.size:
                 out[r.id] = float(reward[idx].mean())
         return out
