@@ -12,6 +12,10 @@ re-runs the SPI search when step cycles close. Exploration is a network-level po
 type; ``"gait"`` adds whole-gait exploration: at a cycle start, with probability
 ``gait_prob``, one type's output in one phase of the last cycle is switched to a non-greedy
 level and held for ``gait_hold`` cycles.
+
+With ``separate_on="mismatch"`` (the kit) a module whose measured level stops following
+the level it was sent (a reversed, stuck or weakened motor) is *kept apart* from its type:
+it explores on its own and its rules, learned from its own records, all name it (``i=j``).
 """
 
 from __future__ import annotations
