@@ -58,7 +58,7 @@ def summarize(rows: list[dict]) -> list[dict]:
 
         rec = [r["recovery_ticks"] for r in rs if r["recovery_ticks"] is not None]
         back = [r.get("recovery_ticks_to_before") for r in rs]
-        back = [t for t in back if t is not None]
+        back = [t for t in back if t is not None and t <= WITHIN]
         s = {
             "fault": fault,
             "method": method,
@@ -71,7 +71,7 @@ def summarize(rows: list[dict]) -> list[dict]:
             "seeds_recovered": len(rec),
             "seeds_recovered_within_1000": sum(1 for t in rec if t <= WITHIN),
             "recovery_ticks_median": float(np.median(rec)) if rec else None,
-            "seeds_back_to_before_within_1000": sum(1 for t in back if t <= WITHIN),
+            "seeds_back_to_before_within_1000": len(back),
             "back_to_before_ticks_median": float(np.median(back)) if back else None,
         }
         if "specific_rules_for_fault_module" in rs[0]:

@@ -172,7 +172,8 @@ class RuleInspector(_Displayable):
             raise ValueError(f"experience has {exp.n_inputs} inputs, the rules {voc.n_inputs}")
         cols = exp.columns(rewarded_only=rewarded_only)
         neuron, inputs, out = cols["neuron"], cols["inputs"], cols["output"]
-        idx = np.flatnonzero(r.covers(voc, cols))
+        apart = (self.rules.meta or {}).get("search", {}).get("separate", [])
+        idx = np.flatnonzero(r.covers(voc, cols, apart))
         rew = cols["reward"][idx]
         ok = ~np.isnan(rew)
         by_module = {

@@ -6,6 +6,7 @@ Typical use::
     from multiped_lite.logic import LogicNetwork
     net = LogicNetwork("SLSLSL", n_levels=3, random_state=0)
     a = net.act(obs, tick)                      # decide and record the experience
+    net.observe_step(obs, r, info)              # after env.step: the modules' measured levels
     net.observe_cycle(first_tick, last_tick, r)  # reward a closed step cycle, update rules
     print(net.rules_)                           # the specialization tree
     print(net.explain())                        # which rule decided for each module

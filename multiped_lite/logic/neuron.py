@@ -258,7 +258,8 @@ class LogicNetwork:
         obs, info = env.reset()
         for t in range(1, n_ticks + 1):
             a = net.act(obs, t)
-            obs, _, _, _, info = env.step(a)
+            obs, r, _, _, info = env.step(a)
+            net.observe_step(obs, r, info)  # (separate_on="mismatch": the measured levels)
             if info.get("cycle"):
                 net.observe_cycle(**info["cycle"])
 
@@ -445,13 +446,10 @@ class LogicNetwork:
         if not len(cols["reward"]):
             return {}
         reward = cols["reward"]
-        apart = np.isin(cols["neuron"], [j for j, _ in self.separated_])
+        apart = [j for j, _ in self.separated_]
         out = {}
         for r in rules:
-            cover = r.covers(voc, cols)
-            if r.module is None:
-                cover &= ~apart  # a module kept apart counts only for rules naming it
-            idx = np.flatnonzero(cover)[-self.recent_records :]
+            idx = np.flatnonzero(r.covers(voc, cols, apart))[-self.recent_records :]
             if idx.size:
                 out[r.id] = float(reward[idx].mean())
         return out

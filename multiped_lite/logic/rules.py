@@ -5,8 +5,9 @@ output predicate ``output(i) = y``; ``r`` (the *estimate*) is the mean reward of
 rewarded records where premise and conclusion hold. A rule without a neuron predicate is
 *general* (its statistics pool all neurons that have the output symbol); with ``i = j`` it
 is *specific* to module j. The roots of the tree are the most general rules ``∀i (Y(i) → r)``
-(no premise); every other rule in a :class:`RuleSet` was accepted by the SPI search and
-links to the parent it refined.
+(no premise) and, for a module kept apart from its type (``SPISearch(separate=...)``), its
+own roots ``∀i (i=j, Y(i) → r)`` (``root=True``); every other rule in a :class:`RuleSet`
+was accepted by the SPI search and links to the parent it refined.
 """
 
 from __future__ import annotations
@@ -59,6 +60,7 @@ class Rule:
     id: int = -1
     maximal: bool = False
     children: list[int] = field(default_factory=list)
+    root: bool = False  # a kept-apart module's own root ``∀i (i=j, Y(i) → r)``
 
     def __post_init__(self) -> None:
         self.premise = _canonical(self.premise)
@@ -66,16 +68,9 @@ class Rule:
     # ------------------------------------------------------------------ structure
     @property
     def is_root(self) -> bool:
-        """The most general rule of an output: ``∀i (Y(i) → r)``, or for a module kept apart
-        (``SPISearch(separate=...)``) its own root ``∀i (i=j, Y(i) → r)`` (no parent, no test)."""
-        if not self.premise:
-            return True
-        return (
-            self.parent is None
-            and self.p_value is None
-            and len(self.premise) == 1
-            and isinstance(self.premise[0], NeuronPredicate)
-        )
+        """The most general rule of an output: ``∀i (Y(i) → r)``, or a module's own root
+        ``∀i (i=j, Y(i) → r)`` when the module is kept apart (``root=True``)."""
+        return not self.premise or self.root
 
     @property
     def depth(self) -> int:
@@ -130,8 +125,12 @@ class Rule:
             return False
         return all(vocabulary.holds(p, neuron, inputs, 0) for p in self.premise)
 
-    def covers(self, vocabulary: Vocabulary, columns: dict[str, np.ndarray]) -> np.ndarray:
-        """Mask of the records (``Experience.columns``) where premise and conclusion hold."""
+    def covers(
+        self, vocabulary: Vocabulary, columns: dict[str, np.ndarray], separate=()
+    ) -> np.ndarray:
+        """Mask of the records (``Experience.columns``) where premise and conclusion hold;
+        records of the 0-based neurons in ``separate`` (kept apart) only for rules naming
+        them, as in the search."""
         neuron, inputs = columns["neuron"], columns["inputs"]
         symbols = vocabulary.symbol_table[
             neuron.astype(np.int64), columns["output"].astype(np.int64)
@@ -139,6 +138,8 @@ class Rule:
         m = vocabulary.mask(self.conclusion, neuron, inputs, symbols)
         for p in self.premise:
             m &= vocabulary.mask(p, neuron, inputs, symbols)
+        if len(separate) and self.module is None:
+            m &= ~np.isin(neuron, np.asarray(list(separate), np.int64))
         return m
 
     # ------------------------------------------------------------------ display
@@ -171,7 +172,12 @@ class Rule:
             f"{self.conclusion} earned a mean reward r={self.estimate:.4g} "
             f"over {self.n_records} records ({self.support:.1f} independent cycles)."
         )
-        if self.is_root:
+        if self.is_root and self.premise:
+            text += (
+                f" It is a root of module {self.module}, kept apart from its type: the most "
+                "general rule of that module for this output."
+            )
+        elif self.is_root:
             text += " It is a root: the most general rule for this output."
         else:
             text += (
@@ -196,6 +202,7 @@ class Rule:
             "parent": self.parent,
             "scope": self.scope,
             "maximal": self.maximal,
+            **({"root": True} if self.root else {}),
         }
 
     @classmethod
@@ -213,6 +220,7 @@ class Rule:
             parent=d["parent"],
             id=int(d["id"]),
             maximal=bool(d.get("maximal", False)),
+            root=bool(d.get("root", False)),
         )
 
     def same_as(self, other: Rule) -> bool:

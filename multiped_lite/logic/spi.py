@@ -453,10 +453,10 @@ class SPISearch:
             st = getattr(self, "_statistics", None)
             if st is None or st.vocabulary is not voc:
                 st = self._statistics = CycleStatistics(voc)
+            st.update(experience)  # (a rebuild empties the mask cache)
             if st.separate != sep:
                 st.mask_cache.clear()  # rule masks depend on who is kept apart
                 st.separate = sep
-            st.update(experience)
             ev = st.evidence(self.test, self.evidence, self.binarize_at)
         else:
             ev = EvidenceTable(voc, experience, self.test, self.evidence, self.binarize_at)
@@ -609,6 +609,7 @@ class SPISearch:
                 parent=None if nd.parent_key is None else ids[nd.parent_key],
                 id=k,
                 maximal=(nd.level > 0 and _key(nd.premise, nd.conclusion) not in has_child),
+                root=(nd.level == 0 and bool(nd.premise)),
             )
             for k, nd in enumerate(nodes)
         ]

@@ -6,10 +6,19 @@ import pytest
 from multiped_lite import RobotSpec, make_env
 from multiped_lite.checkpoint import resume
 from multiped_lite.experiment import make_network
-from multiped_lite.logic import Experience, SPISearch, Vocabulary
+from multiped_lite.logic import (
+    Experience,
+    NeuronPredicate,
+    OutputPredicate,
+    Rule,
+    RuleSet,
+    SPISearch,
+    Vocabulary,
+)
 from multiped_lite.logic.neuron import LogicNetwork
 from multiped_lite.logic.synthetic import planted_experience
 from multiped_lite.train import train
+from multiped_lite.widgets import RuleInspector
 
 PLANTED_VOC = dict(pattern="SLSLSL", n_levels=2, input_sizes=(2, 2))
 SPECIFIC_0 = "∀i (i=4, input_1(i)=0, output(i)=back → r)"
@@ -72,6 +81,42 @@ def test_incremental_and_from_scratch_agree_when_a_module_is_kept_apart():
     b = SPISearch(voc, alpha=0.01, separate=[3], incremental=False).fit(exp).rules_
     assert [r.formula for r in a] == [r.formula for r in b]
     assert [r.estimate for r in a] == pytest.approx([r.estimate for r in b], rel=1e-12)
+
+
+def test_a_search_that_no_longer_keeps_a_module_apart_is_a_fresh_search():
+    voc = Vocabulary(**PLANTED_VOC)
+    exp = planted_experience(900, random_state=3)
+    s = SPISearch(voc, alpha=0.01, separate=[3])
+    s.fit(exp)
+    s.separate = ()
+    again = s.fit(exp).rules_
+    fresh = SPISearch(voc, alpha=0.01).fit(exp).rules_
+    assert _rules(again) == _rules(fresh)
+
+
+def test_only_the_search_makes_module_roots():
+    voc = Vocabulary(**PLANTED_VOC)
+    rules = SPISearch(voc, alpha=0.01, separate=[3]).fit(planted_experience(600, random_state=0))
+    rules = rules.rules_
+    roots = [r for r in rules if r.is_root and r.premise]
+    assert roots and all(r.root for r in roots)
+    back = RuleSet.from_dict(rules.to_dict())
+    assert [r.is_root for r in back] == [r.is_root for r in rules]
+    assert "root of module 4" in roots[0].explain()
+    # a hand-made rule naming a module, without parent or test, is a rule, not a root
+    hand = Rule((NeuronPredicate(4),), OutputPredicate("back"), 0.5, 10, 4.0)
+    assert not hand.is_root and not hand.to_dict().get("root")
+
+
+def test_the_inspector_counts_what_the_search_counted_after_a_separation():
+    net, _ = _kit_run({100: ["reverse:4"]}, ticks=400)
+    insp = RuleInspector(net)
+    for r in net.rules_:
+        c = insp.covered(r.id)
+        assert c["n_records"] == r.n_records, r.formula
+        assert c["mean_reward"] == pytest.approx(r.estimate), r.formula
+        if r.module is None:
+            assert 4 not in c["by_module"], r.formula
 
 
 def test_bad_separations_name_the_problem():
