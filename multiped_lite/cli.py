@@ -153,7 +153,11 @@ def cmd_adapt(args: argparse.Namespace) -> int:
         + f"; rules after the fault: {s['specific_rules_for_fault_module']} naming the faulty "
         f"module, {s['specific_rules_elsewhere']} naming others, {s['rules_after_fault']}"
     )
-    apart = ", ".join(f"module {a['module']} from tick {a['tick']}" for a in s["kept_apart"])
+    apart = ", ".join(
+        f"module {a['module']} from tick {a['tick']}"
+        + ("" if a["rejoined"] is None else f" (rejoined its type from tick {a['rejoined']})")
+        for a in s["kept_apart"]
+    )
     print(f"kept apart from its type: {apart or 'none'}")
     print(f"wrote {args.out}/ (summary.json, adaptation.png, rules.md)")
     return 0

@@ -286,7 +286,9 @@ class LogicNetwork:
         behaves like its type: it is *kept apart* — it explores on its own, its records from
         before the mismatch are forgotten, and its rules are learned from its own records
         (every one names ``i=j``), while the other modules keep theirs (see
-        :meth:`separate`; a deviation from the paper, README "Deviations").
+        :meth:`separate`; a deviation from the paper, README "Deviations"). A module kept
+        apart that follows its commands again (no miss in ``mismatch_window`` ticks while
+        sent different levels: repaired) rejoins its type (:meth:`rejoin`).
     window : keep only this many most recent records (None: all).
     refit_every : re-run the search every this many closed cycles.
     use_roots : let the root rules decide as well.
@@ -422,9 +424,11 @@ class LogicNetwork:
         self._tick_var: dict[int, list[int]] = {}  # neurons playing a gait variant, per tick
         self._last_tick: int | None = None
         self.separated_: list[list[int]] = []  # [neuron (0-based), tick kept apart from]
+        self.rejoined_: list[list[int]] = []  # [neuron, kept apart from, rejoined from]
         W = self.mismatch_window
         self._mismatch = np.zeros((W, voc.n_neurons), bool)  # ring of the last W ticks
         self._mismatch_tick = np.full(W, -1, np.int64)
+        self._sent_ring = np.full((W, voc.n_neurons), -1, np.int64)  # levels sent, same ring
         self._mismatch_n = 0
         self._sent: list[int] | None = None  # the levels sent at the last tick
         return self
@@ -607,12 +611,20 @@ class LogicNetwork:
         k = self._mismatch_n % W
         self._mismatch[k] = measured != np.asarray(self._sent)
         self._mismatch_tick[k] = self._last_tick
+        self._sent_ring[k] = self._sent
         self._mismatch_n += 1
         need = max(1, int(np.ceil(self.mismatch_rate * W)))
         apart = {j for j, _ in self.separated_}
         for j in np.flatnonzero(self._mismatch.sum(axis=0) >= need):
             if int(j) not in apart:
                 self.separate(int(j), int(self._mismatch_tick[self._mismatch[:, j]].min()))
+        if self._mismatch_n < W:
+            return
+        for j in sorted(apart):
+            # repaired: no miss in the last W ticks although it was sent different levels
+            # (a stuck module that is only ever sent its stuck level proves nothing)
+            if not self._mismatch[:, j].any() and len(set(self._sent_ring[:, j])) > 1:
+                self.rejoin(j, int(self._mismatch_tick.min()))
 
     def separate(self, neuron: int, since_tick: int) -> None:
         """Keep module ``neuron`` (0-based) apart from its type from ``since_tick`` on.
@@ -631,6 +643,24 @@ class LogicNetwork:
         self._apply_separation()
         self.experience_.forget([neuron], since_tick)
         self.variant_ = None  # a held variant was measured on the robot before the change
+        self.variant_queue_ = []
+        self.search_.fit(self.experience_)
+        self._set_rules(self.search_.rules_, self._last_tick)
+
+    def rejoin(self, neuron: int, since_tick: int) -> None:
+        """Module ``neuron`` (0-based), kept apart, follows its commands again (repaired)
+        since ``since_tick``: it rejoins its type. Its records from before that tick (of the
+        broken module) are forgotten, its rules of its own go, it explores with its type
+        again; the rules are refitted at once."""
+        apart = {j: t for j, t in self.separated_}
+        if neuron not in apart:
+            return
+        self.separated_ = [e for e in self.separated_ if e[0] != neuron]
+        self.rejoined_.append([int(neuron), int(apart[neuron]), int(since_tick)])
+        self.groups_[neuron] = self.vocabulary_.neuron_types[neuron]
+        self._apply_separation()
+        self.experience_.forget([neuron], since_tick)
+        self.variant_ = None
         self.variant_queue_ = []
         self.search_.fit(self.experience_)
         self._set_rules(self.search_.rules_, self._last_tick)
@@ -840,12 +870,14 @@ class LogicNetwork:
             "last_tick": self._last_tick,
             "rule_spans": self.rule_spans_,
             "separated": self.separated_,
+            "rejoined": self.rejoined_,
             "mismatch_n": self._mismatch_n,
             "sent": self._sent,
         }
         out = {f"exp.{k}": a for k, a in arrays.items()}
         out["net.mismatch"] = self._mismatch.astype(np.uint8)
         out["net.mismatch_tick"] = self._mismatch_tick.copy()
+        out["net.sent_ring"] = self._sent_ring.copy()
         return state, out
 
     def load_state_dict(self, state: dict, arrays: dict[str, np.ndarray]) -> None:
@@ -857,6 +889,7 @@ class LogicNetwork:
             raise ValueError("the saved experience does not fit this network's inputs")
         spans = {f: [list(s) for s in sp] for f, sp in state["rule_spans"].items()}
         self.separated_ = [[int(j), int(t)] for j, t in state.get("separated", [])]
+        self.rejoined_ = [[int(j), int(a), int(t)] for j, a, t in state.get("rejoined", [])]
         self._apply_separation()
         W = self.mismatch_window
         mm = arrays.get("net.mismatch")
@@ -865,6 +898,7 @@ class LogicNetwork:
                 raise ValueError("the saved mismatch history does not fit this network")
             self._mismatch = mm.astype(bool)
             self._mismatch_tick = np.asarray(arrays["net.mismatch_tick"], np.int64).copy()
+            self._sent_ring = np.asarray(arrays["net.sent_ring"], np.int64).copy()
         self._mismatch_n = int(state.get("mismatch_n", 0))
         self._sent = state.get("sent")
         self._set_rules(RuleSet.from_dict(state["rules"]), None)

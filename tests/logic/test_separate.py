@@ -164,6 +164,36 @@ def test_healthy_modules_are_never_kept_apart(faults_at):
     assert len(res.cycles) > 20
 
 
+def test_a_repaired_module_rejoins_its_type():
+    net, _ = _kit_run({100: ["reverse:4"], 300: []}, ticks=500)
+    assert net.separated_ == [] and net.search_.separate == ()
+    ((j, apart, since),) = net.rejoined_
+    assert j == 3 and 101 <= apart <= 110 and 290 <= since <= 305  # after its last miss, within a window of the repair
+    assert net.groups_[3] == "L"
+    exp = net.experience_.columns()
+    assert not np.any((exp["neuron"] == 3) & (exp["tick"] < since))  # the broken module's past
+    assert not any(r.root and r.premise for r in net.rules_)  # no roots of its own any more
+
+
+@pytest.mark.parametrize("fault", ["stuck:4:0", "reverse:4", "amplitude:4:0.5"])
+def test_a_module_still_broken_stays_apart(fault):
+    # (a stuck module is only proven repaired when it is sent different levels and follows)
+    net, _ = _kit_run({100: [fault]}, ticks=700)
+    assert [j for j, _ in net.separated_] == [3] and net.rejoined_ == []
+
+
+def test_resume_across_a_separation_and_a_repair_is_bitwise(tmp_path):
+    path = tmp_path / "run.npz"
+    schedule = {60: ["stuck:2:1"], 100: []}
+    whole_net, whole = _kit_run(schedule, ticks=200)
+    assert whole_net.rejoined_ and whole_net.rejoined_[0][0] == 1
+    _kit_run(schedule, ticks=200, checkpoint_path=path, checkpoint_every=110)
+    again = resume(path)
+    for k in ("obs", "actions", "forward_m", "progress_m"):
+        assert np.array_equal(getattr(again, k), getattr(whole, k)), k
+    assert again.cycles == whole.cycles and again.rules_first_seen == whole.rules_first_seen
+
+
 def test_resume_across_a_separation_is_bitwise(tmp_path):
     path = tmp_path / "run.npz"
     whole_net, whole = _kit_run({60: ["stuck:2:1"]}, ticks=200)
