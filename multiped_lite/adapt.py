@@ -147,9 +147,8 @@ def fault_rules(rule_spans: dict[str, list[list]], at: int, fault_modules) -> di
 def kept_apart(net) -> list[dict]:
     """The modules (1-based) a network kept apart from their type: from which tick, and
     the tick from which it followed its commands again and rejoined (None: still apart)."""
-    apart, back = getattr(net, "separated_", []), getattr(net, "rejoined_", [])
-    out = [{"module": j + 1, "tick": t, "rejoined": None} for j, t in apart]
-    out += [{"module": j + 1, "tick": a, "rejoined": t} for j, a, t in back]
+    out = [{"module": j + 1, "tick": t, "rejoined": None} for j, t in net.separated_]
+    out += [{"module": j + 1, "tick": a, "rejoined": t} for j, a, t in net.rejoined_]
     return sorted(out, key=lambda a: (a["tick"], a["module"]))
 
 

@@ -450,10 +450,9 @@ class LogicNetwork:
         if not len(cols["reward"]):
             return {}
         reward = cols["reward"]
-        apart = [j for j, _ in self.separated_]
         out = {}
         for r in rules:
-            idx = np.flatnonzero(r.covers(voc, cols, apart))[-self.recent_records :]
+            idx = np.flatnonzero(r.covers(voc, cols, self._apart))[-self.recent_records :]
             if idx.size:
                 out[r.id] = float(reward[idx].mean())
         return out
@@ -462,8 +461,7 @@ class LogicNetwork:
         self.rules_ = rules
         values = self._recent_values(rules) if self.decide_on == "recent" else None
         self._fallback_levels = self._root_levels(rules)
-        sep = [j for j, _ in self.separated_]
-        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots, values, sep)
+        self._index = _RuleIndex(rules, self.vocabulary_, self.use_roots, values, self._apart)
         self._greedy_cache: dict[tuple, list[Decision]] = {}
         for n in self.neurons_:
             n.set_rules(rules, self._index)
@@ -533,7 +531,7 @@ class LogicNetwork:
         best: dict = {}  # (neuron kept apart or None, symbol) -> estimate of its root
         for r in rules.roots():
             best[(None if r.module is None else r.module - 1, r.conclusion.symbol)] = r.estimate
-        sep = {j for j, _ in self.separated_}
+        sep = self._apart
         for i in range(voc.n_neurons):
             own = i if i in sep else None
             vals = [best.get((own, voc.symbol(i, lv)), -np.inf) for lv in range(voc.n_levels)]
@@ -614,13 +612,13 @@ class LogicNetwork:
         self._sent_ring[k] = self._sent
         self._mismatch_n += 1
         need = max(1, int(np.ceil(self.mismatch_rate * W)))
-        apart = {j for j, _ in self.separated_}
+        apart = self._apart
         for j in np.flatnonzero(self._mismatch.sum(axis=0) >= need):
             if int(j) not in apart:
                 self.separate(int(j), int(self._mismatch_tick[self._mismatch[:, j]].min()))
         if self._mismatch_n < W:
             return
-        for j in sorted(apart):
+        for j in apart:
             # repaired: no miss in the last W ticks although it was sent different levels
             # (a stuck module that is only ever sent its stuck level proves nothing)
             if not self._mismatch[:, j].any() and len(set(self._sent_ring[:, j])) > 1:
@@ -637,15 +635,11 @@ class LogicNetwork:
         """
         if not 0 <= neuron < self.n_neurons:
             raise ValueError(f"neuron {neuron} outside 0..{self.n_neurons - 1}")
-        if neuron in {j for j, _ in self.separated_}:
+        if neuron in self._apart:
             return
         self.separated_.append([int(neuron), int(since_tick)])
-        self._apply_separation()
-        self.experience_.forget([neuron], since_tick)
-        self.variant_ = None  # a held variant was measured on the robot before the change
-        self.variant_queue_ = []
-        self.search_.fit(self.experience_)
-        self._set_rules(self.search_.rules_, self._last_tick)
+        self.groups_[neuron] = f"module {neuron + 1}"
+        self._regrouped(neuron, since_tick)
 
     def rejoin(self, neuron: int, since_tick: int) -> None:
         """Module ``neuron`` (0-based), kept apart, follows its commands again (repaired)
@@ -658,17 +652,23 @@ class LogicNetwork:
         self.separated_ = [e for e in self.separated_ if e[0] != neuron]
         self.rejoined_.append([int(neuron), int(apart[neuron]), int(since_tick)])
         self.groups_[neuron] = self.vocabulary_.neuron_types[neuron]
-        self._apply_separation()
+        self._regrouped(neuron, since_tick)
+
+    def _regrouped(self, neuron: int, since_tick: int) -> None:
+        """After `neuron` left or rejoined its type: forget its records before
+        `since_tick` (of the module as it was), drop the held variant (measured on the robot
+        before the change) and refit the rules at once."""
+        self.search_.separate = self._apart
         self.experience_.forget([neuron], since_tick)
         self.variant_ = None
         self.variant_queue_ = []
         self.search_.fit(self.experience_)
         self._set_rules(self.search_.rules_, self._last_tick)
 
-    def _apply_separation(self) -> None:
-        for j, _ in self.separated_:
-            self.groups_[j] = f"module {j + 1}"
-        self.search_.separate = tuple(sorted(j for j, _ in self.separated_))
+    @property
+    def _apart(self) -> tuple[int, ...]:
+        """The neurons kept apart now (0-based, sorted)."""
+        return tuple(sorted(j for j, _ in self.separated_))
 
     def observe_cycle(self, first_tick: int, last_tick: int, r: float, **info) -> int:
         """A step cycle closed: reward ticks ``first..last`` with ``r``, update the rules.
@@ -890,7 +890,9 @@ class LogicNetwork:
         spans = {f: [list(s) for s in sp] for f, sp in state["rule_spans"].items()}
         self.separated_ = [[int(j), int(t)] for j, t in state.get("separated", [])]
         self.rejoined_ = [[int(j), int(a), int(t)] for j, a, t in state.get("rejoined", [])]
-        self._apply_separation()
+        for j in self._apart:
+            self.groups_[j] = f"module {j + 1}"
+        self.search_.separate = self._apart
         W = self.mismatch_window
         mm = arrays.get("net.mismatch")
         if mm is not None:

@@ -41,7 +41,7 @@ from .predicates import (
 )
 from .rules import Rule, RuleSet
 from .significance import TESTS, GroupComparison, compare_groups, mask_product
-from .statistics import EVIDENCE, CellMasks, CycleStatistics
+from .statistics import CellMasks, CycleStatistics, check_options
 
 __all__ = ["EvidenceTable", "SPISearch"]
 
@@ -63,10 +63,7 @@ class EvidenceTable(CellMasks):
         evidence: str = "cycle",
         binarize_at: float | None = None,
     ) -> None:
-        if test not in TESTS:
-            raise ValueError(f"test must be one of {TESTS}, got {test!r}")
-        if evidence not in EVIDENCE:
-            raise ValueError(f"evidence must be one of {EVIDENCE}, got {evidence!r}")
+        check_options(test, evidence)
         voc = vocabulary
         if experience.n_inputs != voc.n_inputs:
             raise ValueError(
@@ -479,27 +476,22 @@ class SPISearch:
         accepted: dict[tuple, _Node] = {}
         roots: list[_Node] = []
         if ev.n_records:
-            M = np.array([ev.mask((), y) for y in voc.output_predicates], dtype=float)
+            # the roots: one per output symbol, and per neuron kept apart one per its symbols
+            heads = [((), y) for y in voc.output_predicates] + [
+                ((NeuronPredicate(j + 1),), y)
+                for j in sep
+                for y in voc.output_predicates
+                if voc.level_of(j, y.symbol) is not None
+            ]
+            M = np.array([ev.mask(prem, y) for prem, y in heads], dtype=float)
             n, e = ev.estimate(M)
             s = ev.support(M)
-            for y, nk, ek, sk in zip(voc.output_predicates, n, e, s, strict=True):
+            for (prem, y), nk, ek, sk in zip(heads, n, e, s, strict=True):
                 if nk > 0:
-                    node = _Node((), y, float(nk), float(ek), float(sk), None, None, 0)
+                    node = _Node(prem, y, float(nk), float(ek), float(sk), None, None, 0)
                     roots.append(node)
-                    accepted[_key((), y)] = node
-                    est_cache[_key((), y)] = (float(nk), float(ek))
-            for j in sep:  # the roots of a neuron kept apart
-                own = [y for y in voc.output_predicates if voc.level_of(j, y.symbol) is not None]
-                prem = (NeuronPredicate(j + 1),)
-                M = np.array([ev.mask(prem, y) for y in own], dtype=float).reshape(len(own), -1)
-                n, e = ev.estimate(M)
-                s = ev.support(M)
-                for y, nk, ek, sk in zip(own, n, e, s, strict=True):
-                    if nk > 0:
-                        node = _Node(prem, y, float(nk), float(ek), float(sk), None, None, 0)
-                        roots.append(node)
-                        accepted[_key(prem, y)] = node
-                        est_cache[_key(prem, y)] = (float(nk), float(ek))
+                    accepted[_key(prem, y)] = node
+                    est_cache[_key(prem, y)] = (float(nk), float(ek))
         tested: set[tuple] = set()
         n_candidates = n_tests = 0
         frontier = list(roots)

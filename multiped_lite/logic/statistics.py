@@ -317,6 +317,14 @@ class CycleStatistics:
         return CycleEvidence(self, test, evidence, binarize_at)
 
 
+def check_options(test: str, evidence: str) -> None:
+    """The significance test and the unit of evidence must be known ones."""
+    if test not in TESTS:
+        raise ValueError(f"test must be one of {TESTS}, got {test!r}")
+    if evidence not in EVIDENCE:
+        raise ValueError(f"evidence must be one of {EVIDENCE}, got {evidence!r}")
+
+
 class CellMasks:
     """Rule masks and estimates over cells, shared by the evidence of a fit (this module's
     :class:`CycleEvidence` and :class:`~.spi.EvidenceTable`). Needs ``vocabulary``,
@@ -343,7 +351,15 @@ class CellMasks:
             if isinstance(p, NeuronPredicate):
                 named = p.j - 1
         if self.separate and named is None:
-            m &= ~np.isin(self.cell_neuron, self.separate)
+            m &= ~self._apart_cells()
+        return m
+
+    def _apart_cells(self) -> np.ndarray:
+        """Mask of the cells of the neurons kept apart (cached per ``separate``)."""
+        key = ("apart", self.separate)
+        m = self._pred_masks.get(key)
+        if m is None:
+            m = self._pred_masks[key] = np.isin(self.cell_neuron, self.separate)
         return m
 
     def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -365,10 +381,7 @@ class CycleEvidence(CellMasks):
         evidence: str = "cycle",
         binarize_at: float | None = None,
     ) -> None:
-        if test not in TESTS:
-            raise ValueError(f"test must be one of {TESTS}, got {test!r}")
-        if evidence not in EVIDENCE:
-            raise ValueError(f"evidence must be one of {EVIDENCE}, got {evidence!r}")
+        check_options(test, evidence)
         st = self.statistics = statistics
         voc = self.vocabulary = st.vocabulary
         self.test, self.evidence = test, evidence

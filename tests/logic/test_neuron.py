@@ -83,26 +83,20 @@ def test_network_records_experience_and_learns_from_cycles():
     assert "LogicNetwork(pattern='SLSLSL'" in repr(net)
 
 
-def _trace(seed, exploration="gait", n=300):
+def _trace(drive, seed, exploration="gait", n=300):
     env = SyncToy(random_state=seed)
     net = LogicNetwork("SLSLSL", 3, env.input_sizes, exploration=exploration, random_state=seed)
     obs, _ = env.reset()
-    actions = []
-    for t in range(1, n + 1):
-        a = net.act(obs, t)
-        actions.append(a)
-        obs, _, _, _, info = env.step(a)
-        if info["cycle"]:
-            net.observe_cycle(**info["cycle"])
-    return np.array(actions), net
+    actions, _ = drive(net, env, obs, range(1, n + 1))
+    return actions, net
 
 
-def test_same_seed_same_decisions_and_rules():
-    a1, n1 = _trace(3)
-    a2, n2 = _trace(3)
+def test_same_seed_same_decisions_and_rules(drive):
+    a1, n1 = _trace(drive, 3)
+    a2, n2 = _trace(drive, 3)
     assert np.array_equal(a1, a2)
     assert n1.rules_.same_as(n2.rules_) and n1.rules_.to_json() == n2.rules_.to_json()
-    a3, _ = _trace(4)
+    a3, _ = _trace(drive, 4)
     assert not np.array_equal(a1, a3)
 
 

@@ -168,7 +168,8 @@ def test_a_repaired_module_rejoins_its_type():
     net, _ = _kit_run({100: ["reverse:4"], 300: []}, ticks=500)
     assert net.separated_ == [] and net.search_.separate == ()
     ((j, apart, since),) = net.rejoined_
-    assert j == 3 and 101 <= apart <= 110 and 290 <= since <= 305  # after its last miss, within a window of the repair
+    # apart from its first miss; back from after its last miss, within a window of the repair
+    assert j == 3 and 101 <= apart <= 110 and 290 <= since <= 305
     assert net.groups_[3] == "L"
     exp = net.experience_.columns()
     assert not np.any((exp["neuron"] == 3) & (exp["tick"] < since))  # the broken module's past
