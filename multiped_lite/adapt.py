@@ -29,6 +29,8 @@ every simulated tick counts as in `multiped_lite.benchmark`.
 from __future__ import annotations
 
 import json
+import math
+import numbers
 import re
 import time
 from pathlib import Path
@@ -36,25 +38,32 @@ from pathlib import Path
 import numpy as np
 
 from multiped_lite.faults import FaultsLike, check_faults
+from multiped_lite.limits import check_int, check_seed, check_ticks
 from multiped_lite.robot import RobotSpec
 from multiped_lite.train import ticks_to
 
 THRESHOLD = 0.85
 METHODS = ("spi", "q-independent", "q-joint", "evolution", "evolution-restart")
+ARTEFACTS = ("summary.json", "rules.md", "adaptation.png")
+"""The files `adapt` writes to its `out` folder."""
 
 _NEURON = re.compile(r"(?:\(|, )i=(\d+)(?=, | →)")
 _TYPE = re.compile(r"type\(i\)=(\w+)")
 
 
-def check_timing(at: int, ticks: int) -> None:
-    """`at` must fall inside the run: 0 <= at < ticks."""
-    for name, v in (("at", at), ("ticks", ticks)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer):
-            raise ValueError(f"{name}={v!r} must be an integer")
-    if ticks < 1:
-        raise ValueError(f"ticks={ticks} must be at least 1")
+def check_timing(at: int, ticks: int, n_modules: int) -> None:
+    """`ticks` a run length for `n_modules` modules and `at` inside it: 0 <= at < ticks."""
+    ticks = check_ticks(ticks, n_modules)
+    at = check_int(at, "at")
     if not 0 <= at < ticks:
-        raise ValueError(f"the fault at tick {at} is not inside the run of {ticks} ticks")
+        raise ValueError(
+            f"at={at}: the fault at tick {at} is not inside the run of {ticks} ticks "
+            f"(0..{ticks - 1})"
+        )
+
+
+def _finite(v) -> bool:
+    return not isinstance(v, bool) and isinstance(v, numbers.Real) and math.isfinite(v)
 
 
 def recovery_metrics(
@@ -188,19 +197,29 @@ def adapt(
     `LogicNetwork` parameters changed from the variant's. Writes ``summary.json``
     and ``adaptation.png`` (plus ``rules.md``) to `out` unless it is None.
     """
-    from multiped_lite.env import SIMULATORS, make_env
-    from multiped_lite.experiment import VARIANTS, make_network, rules_markdown
+    from multiped_lite import plots
+    from multiped_lite.env import check_simulator, make_env
+    from multiped_lite.experiment import VARIANTS, check_variant, make_network, rules_markdown
+    from multiped_lite.files import check_out, write_text
     from multiped_lite.train import train
 
-    if sim not in SIMULATORS:
-        raise ValueError(f"unknown simulator {sim!r}: use one of {', '.join(SIMULATORS)}")
-    if variant not in VARIANTS:
-        raise ValueError(f"unknown variant {variant!r}: use one of {', '.join(VARIANTS)}")
+    check_simulator(sim)
+    check_variant(variant)
     spec = RobotSpec(pattern=pattern)
     faults = [str(f) for f in check_faults(fault, spec)]
     if not faults:
-        raise ValueError("adapt needs at least one fault, e.g. 'reverse:4'")
-    check_timing(at, ticks)
+        raise ValueError(f"fault={fault!r}: adapt needs at least one fault, e.g. 'reverse:4'")
+    check_timing(at, ticks, spec.n_modules)
+    check_seed(seed)
+    check_int(eval_every, "eval_every", 1)
+    for name, v in (("healthy_bl_per_s", healthy_bl_per_s), ("faulty_bl_per_s", faulty_bl_per_s)):
+        if v is not None and not _finite(v):
+            raise ValueError(f"{name}={v!r} must be a finite number (BL/s) or None")
+    for name, v in (("oracle_settings", oracle_settings), ("net_overrides", net_overrides)):
+        if v is not None and not isinstance(v, dict):
+            raise TypeError(f"{name}={v!r} must be a dict or None")
+    if out is not None:
+        out = check_out(out, ARTEFACTS)
     t0 = time.perf_counter()
     healthy, faulty = _oracles(
         sim, spec, faults, healthy_bl_per_s, faulty_bl_per_s, oracle_settings or {}
@@ -246,15 +265,9 @@ def adapt(
         }
     )
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        (out / "rules.md").write_text(rules_markdown(net.rules_))
-        fig = plot_adaptation(summary)
-        fig.savefig(out / "adaptation.png", dpi=110, bbox_inches="tight")
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+        write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+        write_text(out / "rules.md", rules_markdown(net.rules_))
+        plots.save(plot_adaptation(summary), out / "adaptation.png")
     return summary
 
 
@@ -344,13 +357,18 @@ def run_method(
     Returns the greedy-speed curve [(ticks used, BL/s)] (for the evolution strategy the best
     speed found so far *on the robot of that time*), the rules' counts for SPI, and timing.
     """
-    from multiped_lite.env import make_env
+    from multiped_lite.env import check_simulator, make_env
     from multiped_lite.experiment import VARIANTS, make_network
     from multiped_lite.train import train
 
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"unknown method {method!r}: use one of {', '.join(METHODS)}")
+    check_simulator(sim)
     spec = RobotSpec(pattern=pattern)
     faults = [str(f) for f in check_faults(fault, spec)]
-    check_timing(at, ticks)
+    check_timing(at, ticks, spec.n_modules)
+    check_seed(seed)
+    check_int(eval_every, "eval_every", 1)
     row = {"method": method, "sim": sim, "pattern": pattern, "fault": ",".join(faults)}
     row.update({"at": at, "ticks": ticks, "seed": seed})
     t0 = time.perf_counter()
@@ -370,7 +388,7 @@ def run_method(
         q = QLearning(pattern, spec.n_levels, mode=method[2:], random_state=seed)
         res = train(env, q, ticks, seed=seed, eval_every=eval_every, faults_at=schedule)
         row["curve"] = res.greedy
-    elif method in ("evolution", "evolution-restart"):
+    else:  # "evolution", "evolution-restart"
         from multiped_lite.baselines.evolution import evolve
         from multiped_lite.benchmark import _curve_at
 
@@ -385,8 +403,6 @@ def run_method(
             (at + t, v) for t, v in _curve_at(second.curve, _marks(0, ticks - at, eval_every))
         ]
         row["curve"] = curve
-    else:
-        raise ValueError(f"unknown method {method!r}: use one of {', '.join(METHODS)}")
     env.close()
     row["curve"] = [(int(t), None if v is None else float(v)) for t, v in row["curve"]]
     row["wall_s"] = time.perf_counter() - t0

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from multiped_lite.limits import MAX_SEED, check_int, check_ticks
 from multiped_lite.train import ticks_to
 
 METHODS = (
@@ -29,6 +30,25 @@ METHODS = (
     "random",
     "walk",
 )
+
+
+ARTEFACTS = ("benchmark.json", "benchmark.md", "benchmark.png")
+"""The files `run_benchmark` writes to its `out` folder."""
+
+
+def _names(values, name: str, known: tuple[str, ...] | None = None) -> list[str]:
+    """`values` as a non-empty list of distinct names (of `known` if given), or an error."""
+    if isinstance(values, str) or not isinstance(values, list | tuple):
+        raise TypeError(f"{name}={values!r} must be a list or tuple of names")
+    if not values:
+        raise ValueError(f"{name}={values!r} is empty: give at least one")
+    for v in values:
+        if known is not None and (not isinstance(v, str) or v not in known):
+            raise ValueError(f"{name}: unknown name {v!r}, use one of {', '.join(known)}")
+    twice = sorted({str(v) for v in values if values.count(v) > 1})
+    if twice:
+        raise ValueError(f"{name}={list(values)!r} names {', '.join(twice)} more than once")
+    return list(values)
 
 
 def _curve_at(points: list[tuple[int, float]], ticks: list[int]) -> list[tuple[int, float]]:
@@ -127,13 +147,25 @@ def run_benchmark(
     baseline factor), replacing the runs of the same (method, sim, pattern, seed).
     """
     from multiped_lite.baselines.oracle import oracle
+    from multiped_lite.env import SIMULATORS
+    from multiped_lite.files import check_out
     from multiped_lite.robot import RobotSpec
 
-    for m in methods:
-        if m not in METHODS:
-            raise ValueError(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
-    old = previous_result(Path(out), ticks, baseline_factor) if merge and out is not None else None
-    oracles = {(s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in sims for p in patterns}
+    sims = _names(sims, "sims", SIMULATORS)
+    methods = _names(methods, "methods", METHODS)
+    patterns = _names(patterns, "patterns")
+    specs = [RobotSpec(pattern=p) for p in patterns]
+    seeds = check_int(seeds, "seeds", 1, MAX_SEED + 1)
+    baseline_factor = check_int(baseline_factor, "baseline_factor", 1)
+    longest = max(s.n_modules for s in specs)
+    ticks = check_ticks(ticks, longest)
+    if any(not m.startswith("spi") for m in methods):
+        check_ticks(ticks * baseline_factor, longest, "ticks x baseline_factor")
+    eval_every = check_int(eval_every, "eval_every", 1)
+    workers = check_int(workers, "workers", 1, none_ok=True)
+    if out is not None:
+        out = check_out(out, ARTEFACTS)
+    old = previous_result(out, ticks, baseline_factor) if merge and out is not None else None
     jobs, skipped = [], []
     for sim in sims:
         for method in methods:
@@ -146,7 +178,10 @@ def run_benchmark(
                     continue
                 for seed in range(seeds):
                     jobs.append((method, sim, p, seed, budget, max(every, 1)))
-    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    if not jobs:
+        raise ValueError(f"nothing to run: {'; '.join(skipped)}")
+    oracles = {(s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in sims for p in patterns}
+    workers = min(workers or os.cpu_count() or 1, len(jobs))
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             rows = list(pool.map(run_one, *zip(*jobs, strict=True)))
@@ -184,7 +219,7 @@ def run_benchmark(
         "runs": rows,
     }
     if out is not None:
-        _write(Path(out), result)
+        _write(out, result)
     return result
 
 
@@ -202,6 +237,9 @@ _MERGED = (
 )
 
 
+_MERGED_TYPES = {"seeds": int, "ticks": int, "baseline_factor": int, "oracles": dict}
+
+
 def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
     """The benchmark already written to `out` (None if there is none), checked to match."""
     path = out / "benchmark.json"
@@ -210,10 +248,19 @@ def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
     try:
         old = json.loads(path.read_text())
         missing = sorted(set(_MERGED) - set(old))
-    except (ValueError, TypeError) as e:
+    except (OSError, ValueError, TypeError, RecursionError) as e:
         raise ValueError(f"cannot merge into {path}: not a benchmark result ({e})") from None
     if missing:
         raise ValueError(f"cannot merge into {path}: not a benchmark result (no {missing})")
+    for key in _MERGED:
+        kind = _MERGED_TYPES.get(key, list)
+        if isinstance(old[key], bool) or not isinstance(old[key], kind):
+            raise ValueError(
+                f"cannot merge into {path}: {key}={old[key]!r} is not a {kind.__name__}"
+            )
+    for r in old["runs"]:
+        if not isinstance(r, dict) or not {"method", "sim", "pattern", "seed"} <= set(r):
+            raise ValueError(f"cannot merge into {path}: run {r!r} is not a benchmark run")
     have = (old["ticks"], old["baseline_factor"])
     if have != (ticks, baseline_factor):
         raise ValueError(
@@ -279,15 +326,18 @@ def markdown_table(summary: list[dict]) -> str:
 
 
 def _write(out: Path, result: dict) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "benchmark.json").write_text(json.dumps(result, indent=1) + "\n")
-    (out / "benchmark.md").write_text(markdown_table(result["summary"]))
+    from multiped_lite.files import write_text
+
+    write_text(out / "benchmark.json", json.dumps(result, indent=1) + "\n")
+    write_text(out / "benchmark.md", markdown_table(result["summary"]))
     plot_benchmark(result, out / "benchmark.png")
 
 
 def plot_benchmark(result: dict, path) -> None:
     """Median and inter-quartile band of the fraction of the oracle against ticks."""
     import matplotlib.pyplot as plt
+
+    from multiped_lite import plots
 
     keys = sorted({(r["sim"], r["pattern"]) for r in result["runs"]})
     fig, axes = plt.subplots(1, len(keys), figsize=(6 * len(keys), 3.8), squeeze=False)
@@ -318,5 +368,4 @@ def plot_benchmark(result: dict, path) -> None:
         ax.set_title(f"{pattern} on {sim}")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    plots.save(fig, path)

@@ -12,12 +12,17 @@ recorded with the run and re-applied at the same ticks during the replay and aft
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import os
 from pathlib import Path
 
 import numpy as np
+
+from multiped_lite.files import atomic_write
+from multiped_lite.limits import check_int, check_seed, check_ticks
+from multiped_lite.logic.formats import FormatError, npz_load, npz_shapes, parse_json
 
 KIND = "multiped-lite-checkpoint"
 VERSION = 1
@@ -35,7 +40,8 @@ class CheckpointError(ValueError):
 
 
 def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
-    """Write the state of a training loop after `tick` ticks (atomically)."""
+    """Write the state of a training loop after `tick` ticks (atomically: a killed or
+    failing write leaves the previous checkpoint as it was)."""
     ctl = loop.controller
     name = type(ctl).__name__
     if name not in CONTROLLERS or not hasattr(ctl, "state_dict"):
@@ -60,8 +66,12 @@ def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
         "controller_s": res.controller_s,
         "sim_s": res.sim_s,
     }
+    try:
+        text = json.dumps(header, allow_nan=False)
+    except ValueError as e:  # a NaN/infinity: it could not be read back
+        raise ValueError(f"{path}: cannot checkpoint tick {tick}: {e}") from None
     data = {
-        "header": np.array(json.dumps(header)),
+        "header": np.array(text),
         "obs": res.obs[:tick],
         "actions": res.actions[:tick],
         "progress_m": res.progress_m[:tick],
@@ -70,40 +80,144 @@ def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
     for k, v in arrays.items():
         data[f"ctl.{k}"] = np.asarray(v)
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
+    with contextlib.suppress(OSError):  # the temporary of versions before atomic_write
+        path.with_name(path.name + ".tmp").unlink()
+    with atomic_write(path, "wb") as f:
         np.savez(f, **data)
-    tmp.replace(path)
     return path
 
 
 def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
-    """Header and arrays of a checkpoint; a broken or foreign file raises CheckpointError."""
+    """Header and arrays of a checkpoint; a broken or foreign file raises CheckpointError
+    naming what is wrong. Everything is checked before the history is loaded."""
     path = Path(path)
-    if not path.exists():
+    if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as e:
-        raise CheckpointError(f"{path} is not a readable checkpoint (.npz): {e}") from None
-    if "header" not in arrays:
-        raise CheckpointError(f"{path} has no checkpoint header")
-    try:
-        header = json.loads(str(arrays.pop("header")))
-    except ValueError as e:
-        raise CheckpointError(f"{path}: the checkpoint header is not JSON: {e}") from None
+        shapes = npz_shapes(path, "checkpoint")
+        if "header" not in shapes:
+            raise CheckpointError(f"{path} has no checkpoint header")
+        shape, dtype = shapes.pop("header")
+        if shape != () or dtype.kind != "U":
+            raise CheckpointError(f"{path}: the checkpoint header is not text ({dtype} {shape})")
+        text = str(npz_load(path, "checkpoint", {"header": (shape, dtype)})["header"])
+        header = parse_json(text, f"{path}: the checkpoint header is not JSON")
+        _check_header(path, header, shapes)
+        arrays = npz_load(path, "checkpoint", shapes)
+    except FormatError as e:
+        raise CheckpointError(str(e)) from None
+    levels = header["spec"].get("n_levels", 3)
+    a = arrays["actions"]
+    if a.size and (a.min() < 0 or a.max() >= levels):
+        raise CheckpointError(f"{path}: array 'actions' holds levels outside 0..{levels - 1}")
+    return header, arrays
+
+
+def _check_header(path: Path, header, shapes: dict) -> None:
+    """Every field of a checkpoint header present and typed, and the arrays it implies
+    (checked on `shapes`, name -> (shape, dtype), before they are loaded)."""
+    from multiped_lite.robot import RobotSpec
+    from multiped_lite.train import check_schedule
+
     if not isinstance(header, dict) or header.get("kind") != KIND:
         raise CheckpointError(f"{path} is not a multiped-lite checkpoint")
     if header.get("version") != VERSION:
         raise CheckpointError(
             f"{path} is checkpoint version {header.get('version')}; this version reads {VERSION}"
         )
-    tick = header.get("tick")
-    for k in ("obs", "actions", "progress_m", "forward_m"):
-        if k not in arrays or len(arrays[k]) != tick:
-            raise CheckpointError(f"{path}: array {k!r} is missing or not {tick} ticks long")
-    return header, arrays
+    missing = [k for k in _FIELDS if k not in header]
+    if missing:
+        raise CheckpointError(f"{path}: the checkpoint header has no field(s) {missing}")
+    field = "spec"
+    try:
+        if not isinstance(header["spec"], dict):
+            raise TypeError(f"spec={header['spec']!r} must be a mapping of RobotSpec fields")
+        spec = RobotSpec.from_dict(header["spec"])
+        field = "total_ticks"
+        total = check_ticks(header["total_ticks"], spec.n_modules, "total_ticks")
+        field = "tick"
+        tick = check_int(header["tick"], "tick", 0, total)
+        for field, ok, want in (
+            ("sim", isinstance(header["sim"], str), "a simulator name"),
+            ("env_options", isinstance(header["env_options"], dict), "a mapping"),
+            ("controller", isinstance(header["controller"], dict), "a mapping"),
+            ("cycles", isinstance(header["cycles"], list), "a list"),
+            ("greedy", _is_curve(header["greedy"]), "a list of [tick, speed]"),
+        ):
+            if not ok:
+                raise TypeError(f"{field}={header[field]!r} must be {want}")
+        for field in ("controller_s", "sim_s"):
+            v = header[field]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v >= 0:
+                raise ValueError(f"{field}={v!r} must be a number of seconds >= 0")
+        field = "seed"
+        check_seed(header["seed"])
+        field = "eval_every"
+        check_int(header["eval_every"], "eval_every", 0, none_ok=True)
+        field = "checkpoint_every"
+        check_int(header.get("checkpoint_every"), "checkpoint_every", 1, none_ok=True)
+        field = "faults_at"
+        check_schedule(header["faults_at"] or {}, spec, total)
+        field = "controller"
+        _check_controller(header["controller"], spec)
+    except (TypeError, ValueError) as e:
+        if isinstance(e, CheckpointError):
+            raise
+        raise CheckpointError(f"{path}: bad checkpoint header field {field!r}: {e}") from None
+    expected = {
+        "obs": ((tick, 2), "i"),
+        "actions": ((tick, spec.n_modules), "i"),
+        "progress_m": ((tick,), "f"),
+        "forward_m": ((tick,), "f"),
+    }
+    for k, (shape, kind) in expected.items():
+        if k not in shapes or shapes[k][0] != shape or shapes[k][1].kind != kind:
+            got = shapes.get(k, ("missing", ""))[0]
+            raise CheckpointError(
+                f"{path}: array {k!r} is missing or not {tick} ticks long "
+                f"(shape {got}, expected {shape} for tick={tick} and pattern {spec.pattern!r})"
+            )
+
+
+_FIELDS = (
+    "sim",
+    "spec",
+    "env_options",
+    "seed",
+    "tick",
+    "total_ticks",
+    "eval_every",
+    "faults_at",
+    "controller",
+    "cycles",
+    "greedy",
+    "controller_s",
+    "sim_s",
+)
+
+
+def _is_curve(greedy) -> bool:
+    return isinstance(greedy, list) and all(
+        isinstance(g, list) and len(g) == 2 and all(isinstance(x, int | float) for x in g)
+        for g in greedy
+    )
+
+
+def _check_controller(cinfo: dict, spec) -> None:
+    """The controller's class known, its params and state mappings, of this robot."""
+    name = cinfo.get("class")
+    if name not in CONTROLLERS:
+        raise ValueError(f"class={name!r} is not one of {', '.join(CONTROLLERS)}")
+    for key in ("params", "state"):
+        if not isinstance(cinfo.get(key), dict):
+            raise TypeError(f"{key}={cinfo.get(key)!r} must be a mapping")
+    params = cinfo["params"]
+    robot = (params.get("pattern", spec.pattern), params.get("n_levels", spec.n_levels))
+    if robot != (spec.pattern, spec.n_levels):
+        raise ValueError(
+            f"params of robot {robot[0]!r} with {robot[1]} levels do not fit the checkpoint's "
+            f"robot {spec.pattern!r} with {spec.n_levels} levels"
+        )
 
 
 def resume(
@@ -124,18 +238,23 @@ def resume(
     from multiped_lite.train import TrainResult, _Loop, check_schedule
 
     header, arrays = read_checkpoint(path)
+    spec = RobotSpec.from_dict(header["spec"])
+    cinfo = header["controller"]
+    schedule = check_schedule(header["faults_at"] or {}, spec, header["total_ticks"])
     try:
-        spec = RobotSpec.from_dict(header["spec"])
-        cinfo = header["controller"]
-        module = CONTROLLERS[cinfo["class"]]
-        schedule = check_schedule(header.get("faults_at") or {}, spec, header["total_ticks"])
-    except (KeyError, TypeError, ValueError) as e:
-        raise CheckpointError(f"{path}: bad checkpoint contents: {e}") from None
-    env = make_env(header["sim"], spec=spec, **header["env_options"])
-    cls = getattr(importlib.import_module(module), cinfo["class"])
-    controller = cls(**cinfo["params"])
+        env = make_env(header["sim"], spec=spec, **header["env_options"])
+    except (TypeError, ValueError) as e:
+        raise CheckpointError(f"{path}: bad checkpoint field 'sim' or 'env_options': {e}") from None
+    cls = getattr(importlib.import_module(CONTROLLERS[cinfo["class"]]), cinfo["class"])
     ctl_arrays = {k[4:]: v for k, v in arrays.items() if k.startswith("ctl.")}
-    controller.load_state_dict(cinfo["state"], ctl_arrays)
+    field = "controller.params"
+    try:
+        controller = cls(**cinfo["params"])
+        field = "controller.state"
+        controller.load_state_dict(cinfo["state"], ctl_arrays)
+    except (KeyError, TypeError, ValueError, IndexError) as e:
+        env.close()
+        raise CheckpointError(f"{path}: bad checkpoint field {field!r}: {e}") from None
     tick, total, n = header["tick"], header["total_ticks"], spec.n_modules
     res = TrainResult(
         sim=header["sim"],

@@ -8,17 +8,44 @@
     multiped-lite adapt [--sim lite|bullet] [--pattern SLSLSL] [--fault reverse:4] [--at TICK]
                         [--ticks N] [--seed N] [--out DIR]
 
-Errors (an unknown simulator or gait, a bad number, a bad pattern) exit with status 2 and
-a one-line message, never a traceback.
+Every argument is checked before any work starts: seeds in 0..2^32-1, run lengths within
+`multiped_lite.limits.max_ticks` (also the baselines' ``--ticks x --baseline-factor`` and
+walk's ``--cycles x`` the gait's ticks per cycle), ``--seeds`` at most
+:data:`MAX_BENCHMARK_SEEDS`, ``--workers`` at most 4 per CPU, lists without empty, spaced or
+repeated items, and with ``--gif`` at most :data:`GIF_MEMORY_BYTES` of frames (each
+320 x 240 x 3 bytes: 1165 frames, 291 cycles of the walk). Output folders are created (or
+refused) before the work; a GIF is written only to a ``.gif`` path and never over a file
+that is not a GIF.
+
+Errors exit with status 2 and one line ``multiped-lite: error: ...``, never a traceback.
+An unexpected failure (a bug) prints one line ``multiped-lite: internal error ...`` and
+exits with status 1. Set ``MULTIPED_LITE_DEBUG=1`` to see the traceback of any error too.
+Ctrl-C exits 130.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
+import traceback
 from pathlib import Path
+
+from multiped_lite.limits import check_int, check_seed, check_ticks, max_ticks
+
+MAX_BENCHMARK_SEEDS = 1000
+"""A benchmark's most seeds per method and robot (seeds 0..N-1; 10 is the default)."""
+
+GIF_SIZE = (320, 240)
+"""Width and height of a walk's GIF frames (the env's default render size)."""
+
+GIF_MEMORY_BYTES = 256 * 2**20
+"""What a walk's GIF frames may take in memory (all are kept until the GIF is written)."""
+
+DEBUG_VARIABLE = "MULTIPED_LITE_DEBUG"
+"""Set it to 1 to see the traceback of an error above its one line."""
 
 
 class CliError(Exception):
@@ -26,10 +53,7 @@ class CliError(Exception):
 
 
 def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    v = _int(text)
     if v < 1:
         raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
     return v
@@ -40,6 +64,12 @@ def _int(text: str) -> int:
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
+def _path(text: str) -> Path:
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a path")
+    return Path(text)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -60,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--cycles", type=_positive_int, default=10, help="gait cycles to play")
     w.add_argument("--pattern", default="SLSLSL", help="module types front to back, e.g. SLSL")
     w.add_argument("--seed", type=_int, default=0, help="seed of the reset")
-    w.add_argument("--gif", type=Path, default=None, help="write an animation of the walk")
+    w.add_argument("--gif", type=_path, default=None, help="write an animation of the walk")
     w.add_argument("--json", action="store_true", help="print one JSON object")
     r = sub.add_parser("reproduce", help="the paper's experiment: logic neurons learn to walk")
     r.add_argument("--sim", default="lite", help="simulator: lite (2.5D, fast) or bullet (3D)")
@@ -68,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--ticks", type=_positive_int, default=1500, help="training ticks")
     r.add_argument("--seed", type=_int, default=0, help="seed of the run")
     r.add_argument("--variant", default="kit", help="kit (what learns) or paper (literal)")
-    r.add_argument("--out", type=Path, default=Path("out/reproduce"), help="output folder")
+    r.add_argument("--out", type=_path, default=Path("out/reproduce"), help="output folder")
     r.add_argument("--no-gif", action="store_true", help="skip the animation")
     b = sub.add_parser("benchmark", help="methods x seeds x robots, in parallel")
     b.add_argument("--sims", default="lite", help="comma-separated: lite,bullet")
@@ -78,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--ticks", type=_positive_int, default=1500, help="SPI's training ticks")
     b.add_argument("--baseline-factor", type=_positive_int, default=20, help="baselines' budget")
     b.add_argument("--workers", type=_positive_int, default=None, help="parallel processes")
-    b.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
+    b.add_argument("--out", type=_path, default=Path("out/benchmark"), help="output folder")
     b.add_argument(
         "--merge", action="store_true", help="add these runs to the benchmark.json in --out"
     )
@@ -90,39 +120,120 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--ticks", type=_positive_int, default=3000, help="training ticks in all")
     a.add_argument("--seed", type=_int, default=0, help="seed of the run")
     a.add_argument("--variant", default="kit", help="kit (what learns) or paper (literal)")
-    a.add_argument("--out", type=Path, default=Path("out/adapt"), help="output folder")
+    a.add_argument("--out", type=_path, default=Path("out/adapt"), help="output folder")
     return ap
 
 
-def _check_sim_and_variant(args: argparse.Namespace) -> None:
-    from multiped_lite.env import SIMULATORS
-    from multiped_lite.experiment import VARIANTS
+# --- checks at the edge: each raises CliError (or the package's ValueError) naming the value
 
-    if args.sim not in SIMULATORS:
-        raise CliError(f"unknown simulator {args.sim!r}: use one of {', '.join(SIMULATORS)}")
-    if args.variant not in VARIANTS:
-        raise CliError(f"unknown variant {args.variant!r}: use one of {', '.join(VARIANTS)}")
+
+def _spec(pattern: str, flag: str = "--pattern"):
+    """The `RobotSpec` of `pattern`, or a CliError naming the flag and the pattern."""
+    from multiped_lite.robot import RobotSpec
+
+    try:
+        return RobotSpec(pattern=pattern)
+    except ValueError as e:
+        raise CliError(f"{flag} {pattern!r}: {e}") from None
+
+
+def _names(text: str, flag: str, known: tuple[str, ...] | None = None) -> list[str]:
+    """The items of a comma-separated list: at least one, none empty, spaced, repeated or
+    (if `known` is given) unknown."""
+    items = text.split(",")
+    if not text.replace(",", "").strip():
+        raise CliError(f"{flag} {text!r} is empty: give one or more names separated by commas")
+    for item in items:
+        if not item:
+            raise CliError(f"{flag} {text!r} has an empty item: remove the extra comma")
+        if item != "".join(item.split()):
+            raise CliError(f"{flag} {text!r}: item {item!r} has spaces; write e.g. a,b")
+        if known is not None and item not in known:
+            raise CliError(f"{flag}: unknown name {item!r}: use one of {', '.join(known)}")
+    for k, item in enumerate(items):
+        if item in items[:k]:
+            raise CliError(f"{flag} {text!r} names {item!r} twice: give each once")
+    return items
+
+
+def _out_folder(out: Path, artefacts: tuple[str, ...]) -> None:
+    """Create the output folder `out` (or refuse it) before any work."""
+    from multiped_lite.files import check_out
+
+    check_out(out, artefacts, what="--out")
+
+
+def _check_gif(gif: Path) -> None:
+    """A `--gif` path `save_gif` takes, named .gif, in a folder the CLI can write to."""
+    from multiped_lite.animation import check_gif_path
+    from multiped_lite.files import check_writable
+
+    check_gif_path(gif)
+    if gif.suffix.lower() != ".gif":
+        raise CliError(f"--gif {gif}: the file name must end in .gif")
+    try:
+        check_writable(gif.parent)
+    except OSError as e:
+        raise CliError(f"cannot write {gif}: folder {gif.parent}: {e.strerror or e}") from None
+
+
+def _check_cycles(cycles: int, gait, spec, gif: bool) -> None:
+    """`--cycles` within the kit's longest run, and (with --gif) the frames within memory."""
+    ticks = cycles * gait.ticks
+    hi = max_ticks(spec.n_modules)
+    if ticks > hi:
+        raise CliError(
+            f"--cycles {cycles}: {cycles} cycles of the {gait.name!r} gait ({gait.ticks} ticks "
+            f"each) make {ticks} ticks, more than {hi}, the longest run for {spec.n_modules} "
+            "modules"
+        )
+    frame = GIF_SIZE[0] * GIF_SIZE[1] * 3
+    if gif and (ticks + 1) * frame > GIF_MEMORY_BYTES:
+        most = GIF_MEMORY_BYTES // frame - 1
+        raise CliError(
+            f"--cycles {cycles} with --gif: {ticks + 1} frames of {GIF_SIZE[0]}x{GIF_SIZE[1]} "
+            f"are more than fit in {GIF_MEMORY_BYTES >> 20} MiB; use at most "
+            f"{most // gait.ticks} cycles of {gait.name!r}"
+        )
+
+
+def _check_runnable(methods: list[str], patterns: list[str]) -> None:
+    """Refuse a benchmark in which every run would be skipped (q-joint on large robots)."""
+    from multiped_lite.baselines.qlearning import QLearning
+
+    if methods != ["q-joint"]:
+        return
+    for p in patterns:
+        try:
+            QLearning(p, mode="joint")
+            return
+        except ValueError:
+            pass
+    raise CliError(
+        f"--methods q-joint on --patterns {','.join(patterns)}: nothing to run, every robot "
+        "has too many joint actions; add a smaller robot or another method"
+    )
+
+
+# --- the commands
 
 
 def cmd_adapt(args: argparse.Namespace) -> int:
-    from multiped_lite.adapt import adapt
+    from multiped_lite.adapt import ARTEFACTS, adapt
+    from multiped_lite.env import check_simulator
+    from multiped_lite.experiment import check_variant
     from multiped_lite.faults import check_faults
-    from multiped_lite.robot import RobotSpec
 
-    _check_sim_and_variant(args)
-    try:
-        spec = RobotSpec(pattern=args.pattern)
-        faults = check_faults(args.fault, spec)
-    except ValueError as e:
-        raise CliError(str(e)) from None
-    if args.at < 0:
-        raise CliError(f"--at {args.at} must be >= 0 (the fault acts after that tick)")
-    if args.at >= args.ticks:
-        raise CliError(f"--at {args.at} must be less than --ticks {args.ticks}")
+    check_simulator(args.sim)
+    check_variant(args.variant)
+    spec = _spec(args.pattern)
+    check_seed(args.seed, "--seed")
+    check_ticks(args.ticks, spec.n_modules, "--ticks")
+    check_int(args.at, "--at", 0, args.ticks - 1)
+    faults = check_faults(args.fault, spec)
     if not faults:
-        raise CliError("--fault is empty: give a fault such as reverse:4")
-    if args.out.exists() and not args.out.is_dir():
-        raise CliError(f"--out {args.out} exists and is not a folder")
+        raise CliError(f"--fault {args.fault!r} is empty: give a fault such as reverse:4")
+    _out_folder(args.out, ARTEFACTS)
     print(
         f"adapting on {args.sim} ({spec.pattern}, fault {args.fault} after tick {args.at} of "
         f"{args.ticks}, seed {args.seed}) ..."
@@ -164,31 +275,25 @@ def cmd_adapt(args: argparse.Namespace) -> int:
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from multiped_lite.benchmark import METHODS, markdown_table, run_benchmark
+    from multiped_lite.benchmark import ARTEFACTS, METHODS, markdown_table, run_benchmark
     from multiped_lite.env import SIMULATORS
-    from multiped_lite.robot import RobotSpec
 
-    sims = [s for s in args.sims.split(",") if s]
-    methods = [m for m in args.methods.split(",") if m]
-    patterns = [p for p in args.patterns.split(",") if p]
-    for s in sims:
-        if s not in SIMULATORS:
-            raise CliError(f"unknown simulator {s!r}: use one of {', '.join(SIMULATORS)}")
-    for m in methods:
-        if m not in METHODS:
-            raise CliError(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
-    for p in patterns:
-        try:
-            RobotSpec(pattern=p)
-        except ValueError as e:
-            raise CliError(str(e)) from None
+    sims = _names(args.sims, "--sims", SIMULATORS)
+    methods = _names(args.methods, "--methods", METHODS)
+    patterns = _names(args.patterns, "--patterns")
+    n_modules = max(_spec(p, "--patterns").n_modules for p in patterns)
+    check_int(args.seeds, "--seeds", 1, MAX_BENCHMARK_SEEDS)
+    check_ticks(args.ticks, n_modules, "--ticks")
+    if any(not m.startswith("spi") for m in methods):  # the baselines' budget
+        budget = f"--ticks {args.ticks} x --baseline-factor {args.baseline_factor}"
+        check_ticks(args.ticks * args.baseline_factor, n_modules, budget)
+    check_int(args.workers, "--workers", 1, 4 * (os.cpu_count() or 1), none_ok=True)
+    _check_runnable(methods, patterns)
     if args.merge:
         from multiped_lite.benchmark import previous_result
 
-        try:  # before hours of runs, not after
-            previous_result(args.out, args.ticks, args.baseline_factor)
-        except ValueError as e:
-            raise CliError(str(e)) from None
+        previous_result(args.out, args.ticks, args.baseline_factor)  # before the runs
+    _out_folder(args.out, ARTEFACTS)
     result = run_benchmark(
         sims,
         methods,
@@ -209,16 +314,15 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from multiped_lite.experiment import reproduce
-    from multiped_lite.robot import RobotSpec
+    from multiped_lite.env import check_simulator
+    from multiped_lite.experiment import ARTEFACTS, check_variant, reproduce
 
-    _check_sim_and_variant(args)
-    try:
-        RobotSpec(pattern=args.pattern)
-    except ValueError as e:
-        raise CliError(str(e)) from None
-    if args.out.exists() and not args.out.is_dir():
-        raise CliError(f"--out {args.out} exists and is not a folder")
+    check_simulator(args.sim)
+    check_variant(args.variant)
+    spec = _spec(args.pattern)
+    check_seed(args.seed, "--seed")
+    check_ticks(args.ticks, spec.n_modules, "--ticks")
+    _out_folder(args.out, ARTEFACTS)
     print(f"reproducing on {args.sim} ({args.pattern}, {args.ticks} ticks, seed {args.seed}) ...")
     started = time.time()
     s = reproduce(
@@ -249,20 +353,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
-    from multiped_lite.env import SIMULATORS, make_env
+    from multiped_lite.env import check_simulator, make_env
     from multiped_lite.gaits import get_gait, play
-    from multiped_lite.robot import RobotSpec
 
-    if args.sim not in SIMULATORS:
-        raise CliError(f"unknown simulator {args.sim!r}: use one of {', '.join(SIMULATORS)}")
-    try:
-        gait = get_gait(args.gait)
-        spec = RobotSpec(pattern=args.pattern)
-    except ValueError as e:
-        raise CliError(str(e)) from None
-    if args.gif is not None and not args.gif.parent.exists():
-        raise CliError(f"cannot write {args.gif}: folder {args.gif.parent} does not exist")
-    env = make_env(args.sim, spec=spec, render_mode="rgb_array" if args.gif else None)
+    check_simulator(args.sim)
+    gait = get_gait(args.gait)
+    spec = _spec(args.pattern)
+    check_seed(args.seed, "--seed")
+    _check_cycles(args.cycles, gait, spec, gif=args.gif is not None)
+    if args.gif is not None:
+        _check_gif(args.gif)
+        env = make_env(args.sim, spec=spec, render_mode="rgb_array", render_size=GIF_SIZE)
+    else:
+        env = make_env(args.sim, spec=spec)
     try:
         run = play(env, gait, args.cycles, seed=args.seed, record=args.gif is not None)
     finally:
@@ -288,22 +391,44 @@ def cmd_walk(args: argparse.Namespace) -> int:
     return 0
 
 
+COMMANDS = {
+    "walk": cmd_walk,
+    "reproduce": cmd_reproduce,
+    "benchmark": cmd_benchmark,
+    "adapt": cmd_adapt,
+}
+
+
+def _debug() -> None:
+    """The traceback of the error being handled, if MULTIPED_LITE_DEBUG=1."""
+    if os.environ.get(DEBUG_VARIABLE) == "1":
+        traceback.print_exc()
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split("\n")).strip()
+    return text or type(e).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        commands = {
-            "walk": cmd_walk,
-            "reproduce": cmd_reproduce,
-            "benchmark": cmd_benchmark,
-            "adapt": cmd_adapt,
-        }
-        return commands[args.command](args)
-    except CliError as e:
-        print(f"multiped-lite: error: {e}", file=sys.stderr)
-        return 2
+        return COMMANDS[args.command](args)
     except KeyboardInterrupt:
         print("multiped-lite: interrupted", file=sys.stderr)
         return 130
+    except (CliError, ValueError, TypeError, OSError, MemoryError) as e:
+        _debug()
+        print(f"multiped-lite: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except Exception as e:
+        _debug()
+        print(
+            f"multiped-lite: internal error ({type(e).__name__}: {_one_line(e)}): please report "
+            f"it (set {DEBUG_VARIABLE}=1 to see the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

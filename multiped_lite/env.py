@@ -25,6 +25,9 @@ the seed, the actions and the fault switches made since reset (``persist=True`` 
 switch the robot's faults at reset too, and updates ``options``). The observation stays
 the measured angle quantized by the *nominal* level table: a reversed module 1 shows in
 the input, as it would on a real robot.
+
+Bad options are refused at construction (``render_size`` too, not at the first render),
+a bad seed at `reset`; a closed env raises a RuntimeError on `reset`, `step`, `render`.
 """
 
 from __future__ import annotations
@@ -37,24 +40,31 @@ import numpy as np
 from gymnasium import spaces
 
 from multiped_lite.faults import Fault, FaultsLike, check_faults
+from multiped_lite.limits import check_int, check_seed
 from multiped_lite.reward import StepCycleReward
 from multiped_lite.robot import RobotSpec
-from multiped_lite.sim.base import Simulator
+from multiped_lite.sim.base import Simulator, check_image_size
 
 SIMULATORS = ("lite", "bullet")
 
 
+def check_simulator(name: Any) -> str:
+    """`name` if it names a simulator, else a ValueError listing them."""
+    if not isinstance(name, str) or name not in SIMULATORS:
+        raise ValueError(f"unknown simulator {name!r}: use one of {', '.join(SIMULATORS)}")
+    return name
+
+
 def make_simulator(name: str, spec: RobotSpec, **options: Any) -> Simulator:
     """Build a physics backend by name: ``"bullet"`` (3D reference) or ``"lite"`` (2.5D)."""
+    check_simulator(name)
     if name == "bullet":
         from multiped_lite.sim.bullet import BulletSimulator
 
         return BulletSimulator(spec, **options)
-    if name == "lite":
-        from multiped_lite.sim.lite import LiteSimulator
+    from multiped_lite.sim.lite import LiteSimulator
 
-        return LiteSimulator(spec, **options)
-    raise ValueError(f"unknown simulator {name!r}: use one of {', '.join(SIMULATORS)}")
+    return LiteSimulator(spec, **options)
 
 
 class MultipedEnv(gym.Env):
@@ -81,18 +91,16 @@ class MultipedEnv(gym.Env):
             spec = RobotSpec()
         if not isinstance(spec, RobotSpec):
             raise ValueError(f"spec must be a RobotSpec, got {type(spec).__name__}")
-        if sim not in SIMULATORS:
-            raise ValueError(f"unknown simulator {sim!r}: use one of {', '.join(SIMULATORS)}")
+        check_simulator(sim)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r}: use None or 'rgb_array'")
-        if max_ticks is not None and (isinstance(max_ticks, bool) or int(max_ticks) < 1):
-            raise ValueError(f"max_ticks={max_ticks!r} must be a positive integer or None")
+        max_ticks = check_int(max_ticks, "max_ticks", 1, none_ok=True)
         reset_faults = check_faults(faults, spec)
         self.robot = spec
         self._level_angles = spec.level_angle_table()  # (modules, levels), for quantizing
         self.sim_name = sim
         self.render_mode = render_mode
-        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.render_size = check_image_size(render_size)
         self.max_ticks = max_ticks
         # the options that change the dynamics or the reward (a checkpoint rebuilds from them)
         self.options = {
@@ -126,6 +134,9 @@ class MultipedEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
+        self.sim.check_open()
+        if seed is not None:
+            seed = check_seed(seed)
         super().reset(seed=seed)
         if options:
             raise ValueError(f"reset() takes no options, got {sorted(options)}")
@@ -136,6 +147,7 @@ class MultipedEnv(gym.Env):
         return self._obs(), self._info(progress=0.0, cycle=None)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        self.sim.check_open()
         levels = self._check_action(action)
         self.sim.step(levels)
         self.tick += 1
@@ -149,6 +161,7 @@ class MultipedEnv(gym.Env):
         return self._obs(), float(progress), False, truncated, self._info(progress, cycle)
 
     def render(self) -> np.ndarray | None:
+        self.sim.check_open()
         if self.render_mode != "rgb_array":
             return None
         return self.sim.render(*self.render_size)
@@ -168,6 +181,7 @@ class MultipedEnv(gym.Env):
         Until the next `reset`, which restores ``options["faults"]`` — unless `persist`,
         which makes these the robot's faults at reset too (and updates ``options``).
         """
+        self.sim.check_open()
         faults = check_faults(faults, self.robot)
         self.sim.set_faults(faults)
         if persist:

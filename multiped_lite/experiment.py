@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from multiped_lite.files import atomic_write, check_out, write_text
+from multiped_lite.limits import check_int, check_seed, check_ticks
 from multiped_lite.robot import RobotSpec
 
 VARIANTS: dict[str, dict] = {
@@ -36,12 +38,31 @@ VARIANTS: dict[str, dict] = {
 }
 
 
+ARTEFACTS = (
+    "summary.json",
+    "learning_curve.png",
+    "gait.png",
+    "filmstrip.png",
+    "walk.gif",
+    "rules.md",
+    "rules.json",
+    "history.npz",
+)
+"""The files `reproduce` writes to its `out` folder."""
+
+
+def check_variant(variant) -> str:
+    """`variant` if it names one of `VARIANTS`, else a ValueError listing them."""
+    if not isinstance(variant, str) or variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}: use one of {', '.join(VARIANTS)}")
+    return variant
+
+
 def make_network(spec: RobotSpec, variant: str = "kit", seed: int = 0, **overrides):
     """A `LogicNetwork` for `spec` configured as `variant` (overrides win)."""
     from multiped_lite.logic.neuron import LogicNetwork
 
-    if variant not in VARIANTS:
-        raise ValueError(f"unknown variant {variant!r}: use one of {', '.join(VARIANTS)}")
+    check_variant(variant)
     params = {**VARIANTS[variant]["net"], **overrides}
     return LogicNetwork(spec.pattern, spec.n_levels, random_state=seed, **params)
 
@@ -95,13 +116,22 @@ def reproduce(
 ) -> dict:
     """Train on one robot, measure against the oracle, write the artefacts to `out`."""
     from multiped_lite.baselines.oracle import oracle
-    from multiped_lite.env import make_env
+    from multiped_lite.env import check_simulator, make_env
     from multiped_lite.policy import evaluate
     from multiped_lite.train import train
 
+    check_simulator(sim)
     spec = RobotSpec(pattern=pattern)
-    if variant not in VARIANTS:
-        raise ValueError(f"unknown variant {variant!r}: use one of {', '.join(VARIANTS)}")
+    check_variant(variant)
+    check_ticks(ticks, spec.n_modules)
+    check_seed(seed)
+    check_int(eval_every, "eval_every", 0)
+    if out is not None:
+        out = check_out(out, ARTEFACTS)
+        if animate:
+            from multiped_lite.animation import check_gif_path
+
+            check_gif_path(out / "walk.gif")
     t0 = time.perf_counter()
     best = oracle(sim, spec, **(oracle_settings or {}))
     env_opts = VARIANTS[variant]["env"]
@@ -134,12 +164,10 @@ def reproduce(
         "wall_s": None,
     }
     if out is not None:
-        _write_artefacts(
-            Path(out), summary, res, net, best, spec, sim, env_opts, final.period, animate
-        )
+        _write_artefacts(out, summary, res, net, best, spec, sim, env_opts, final.period, animate)
     summary["wall_s"] = time.perf_counter() - t0
     if out is not None:
-        (Path(out) / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     env.close()
     eval_env.close()
     return summary
@@ -152,7 +180,6 @@ def _write_artefacts(
     from multiped_lite.env import make_env
     from multiped_lite.policy import rollout
 
-    out.mkdir(parents=True, exist_ok=True)
     narrow = re.compile(r"(^|[\s(,])i=\d|type\(i\)")  # a neuron or type predicate
     general = [t for f, t in res.rules_first_seen.items() if not narrow.search(f)]
     specific = [t for f, t in res.rules_first_seen.items() if narrow.search(f)]
@@ -178,13 +205,14 @@ def _write_artefacts(
 
         save_gif(frames, out / "walk.gif", fps=1.0 / spec.tick_s)
     renv.close()
-    (out / "rules.md").write_text(rules_markdown(net.rules_))
-    (out / "rules.json").write_text(json.dumps(net.rules_.to_records(), indent=1) + "\n")
-    np.savez(
-        out / "history.npz",
-        obs=res.obs,
-        actions=res.actions,
-        progress_m=res.progress_m,
-        forward_m=res.forward_m,
-        greedy=np.array(res.greedy, dtype=float).reshape(-1, 2),
-    )
+    write_text(out / "rules.md", rules_markdown(net.rules_))
+    write_text(out / "rules.json", json.dumps(net.rules_.to_records(), indent=1) + "\n")
+    with atomic_write(out / "history.npz", "wb") as f:
+        np.savez(
+            f,
+            obs=res.obs,
+            actions=res.actions,
+            progress_m=res.progress_m,
+            forward_m=res.forward_m,
+            greedy=np.array(res.greedy, dtype=float).reshape(-1, 2),
+        )

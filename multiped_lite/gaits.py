@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from multiped_lite.limits import check_int, max_ticks
 from multiped_lite.robot import RobotSpec
 
 
@@ -137,12 +138,15 @@ def play(
         table = gait_table(gait, spec)
     else:
         table = np.asarray(gait)
-        if table.ndim != 2 or table.shape[1] != spec.n_modules:
+        if table.ndim != 2 or table.shape[1] != spec.n_modules or not len(table):
             raise ValueError(
-                f"a gait table needs shape (ticks, {spec.n_modules}), got {table.shape}"
+                f"a gait table needs shape (ticks, {spec.n_modules}) with ticks >= 1, "
+                f"got {table.shape}"
             )
-    if isinstance(cycles, bool) or not isinstance(cycles, int | np.integer) or cycles < 1:
-        raise ValueError(f"cycles={cycles!r} must be a positive integer")
+    longest = max_ticks(spec.n_modules) // len(table)
+    cycles = check_int(cycles, "cycles", 1, longest)
+    if record and base.render_mode != "rgb_array":
+        raise ValueError("record=True needs an env made with render_mode='rgb_array'")
     _, info = env.reset(seed=seed)
     run = GaitRun(0, int(cycles), 0.0, 0.0, spec.body_length_m, spec.tick_s)
     if record:

@@ -6,9 +6,11 @@ is made, and the CLI saves with the Agg backend.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
+from multiped_lite.files import atomic_write
 from multiped_lite.robot import RobotSpec
 
 TYPE_COLORS = {"S": "#3373d9", "L": "#e6801f"}
@@ -104,8 +106,20 @@ def filmstrip(frames: Sequence[np.ndarray], *, labels: Sequence[str] | None = No
 
 
 def save(fig, path) -> None:
-    """Save and close a figure."""
+    """Save a figure atomically in the format its suffix names (``.png``, ``.pdf``, ...)
+    and close it; a failed save leaves an older file whole."""
     import matplotlib.pyplot as plt
 
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        path = Path(path)
+        fmt = path.suffix[1:].lower()
+        formats = fig.canvas.get_supported_filetypes()
+        if fmt not in formats:
+            raise ValueError(
+                f"cannot save a figure as {str(path)!r}: the suffix names no image format, "
+                f"use one of {', '.join('.' + f for f in sorted(formats))}"
+            )
+        with atomic_write(path, "wb") as f:
+            fig.savefig(f, format=fmt, dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)

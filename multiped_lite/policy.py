@@ -26,13 +26,19 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from multiped_lite.limits import MAX_TICKS, check_int, check_ticks
+
+
+def _integers(a: np.ndarray) -> bool:
+    return np.issubdtype(a.dtype, np.integer) and a.dtype != np.bool_
+
 
 class TablePolicy:
     """A deterministic map ``(level_now, level_prev) -> one level per module``."""
 
     def __init__(self, table: np.ndarray) -> None:
         t = np.asarray(table)
-        if t.ndim != 3 or t.shape[0] != t.shape[1] or not np.issubdtype(t.dtype, np.integer):
+        if t.ndim != 3 or t.shape[0] != t.shape[1] or not t.size or not _integers(t):
             raise ValueError(
                 f"a policy table needs integer shape (k, k, n), got {t.shape} {t.dtype}"
             )
@@ -57,9 +63,14 @@ class TablePolicy:
     @classmethod
     def from_gait(cls, gait: np.ndarray, n_levels: int) -> TablePolicy:
         """The policy that plays a periodic gait table (ticks, modules) once it is in phase."""
-        g = np.asarray(gait, dtype=np.int64)
-        if g.ndim != 2 or g.shape[0] < 1:
-            raise ValueError(f"a gait table needs shape (ticks, modules), got {g.shape}")
+        g = np.asarray(gait)
+        if g.ndim != 2 or not g.size or not _integers(g):
+            raise ValueError(
+                f"a gait table needs integer levels of shape (ticks, modules), got {g.shape} "
+                f"{g.dtype}"
+            )
+        g = g.astype(np.int64)
+        n_levels = check_int(n_levels, "n_levels", 2)
         if g.min() < 0 or g.max() >= n_levels:
             raise ValueError(f"gait levels must be in 0..{n_levels - 1}")
         p, n = g.shape
@@ -109,6 +120,8 @@ def evaluate(env, policy, *, warmup: int = 12, min_ticks: int = 24, seed: int = 
     measured over the smallest whole number of periods covering at least `min_ticks` ticks.
     """
     spec = env.unwrapped.robot
+    check_int(warmup, "warmup", 0, MAX_TICKS)
+    check_int(min_ticks, "min_ticks", 1, MAX_TICKS)
     obs, info = env.reset(seed=seed)
     for _ in range(warmup):
         obs, _, _, _, info = env.step(policy(obs))
@@ -131,6 +144,7 @@ def evaluate(env, policy, *, warmup: int = 12, min_ticks: int = 24, seed: int = 
 def rollout(env, policy, ticks: int, *, seed: int = 0, record: bool = False):
     """Run `policy` closed-loop from reset: levels commanded per tick (ticks, modules),
     the forward position after each tick, and the rendered frames when `record`."""
+    check_ticks(ticks, env.unwrapped.robot.n_modules)
     obs, info = env.reset(seed=seed)
     levels, forward, frames = [], [], []
     if record:

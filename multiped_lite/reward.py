@@ -23,9 +23,16 @@ Ticks are counted from 1 (the first `env.step`); tick 0 is the pose after reset.
 
 from __future__ import annotations
 
+from multiped_lite.limits import MAX_TICKS, check_int
+
 CYCLE_RULES = ("start", "return", "period")
 DIVISORS = ("paper", "ticks")
 CAPPED_REWARDS = ("formula", "zero")
+
+
+def _check_choice(value, name: str, choices: tuple[str, ...], note: str = "") -> None:
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name}={value!r}{note}: use one of {', '.join(choices)}")
 
 
 class StepCycleReward:
@@ -61,18 +68,11 @@ class StepCycleReward:
         divisor: str = "paper",
         capped_reward: str = "formula",
     ) -> None:
-        if cycle_rule not in CYCLE_RULES:
-            raise ValueError(f"cycle_rule={cycle_rule!r}: use one of {CYCLE_RULES}")
-        if divisor not in DIVISORS:
-            raise ValueError(f"divisor={divisor!r}: use one of {DIVISORS}")
-        if capped_reward not in CAPPED_REWARDS:
-            raise ValueError(f"capped_reward={capped_reward!r}: use one of {CAPPED_REWARDS}")
-        if isinstance(max_cycle_ticks, bool) or not isinstance(max_cycle_ticks, int):
-            raise ValueError(f"max_cycle_ticks must be an integer, got {max_cycle_ticks!r}")
-        if max_cycle_ticks < 2:
-            raise ValueError(f"max_cycle_ticks={max_cycle_ticks} must be at least 2")
-        self.start_level = int(start_level)
-        self.max_cycle_ticks = max_cycle_ticks
+        _check_choice(cycle_rule, "cycle_rule", CYCLE_RULES)
+        _check_choice(divisor, "divisor", DIVISORS, " (the env's reward_divisor)")
+        _check_choice(capped_reward, "capped_reward", CAPPED_REWARDS)
+        self.max_cycle_ticks = check_int(max_cycle_ticks, "max_cycle_ticks", 2, MAX_TICKS)
+        self.start_level = check_int(start_level, "start_level", 0)
         self.cycle_rule = cycle_rule
         self.divisor = divisor
         self.capped_reward = capped_reward

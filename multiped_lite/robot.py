@@ -29,6 +29,8 @@ import numpy as np
 
 MODULE_TYPES = ("S", "L")
 MAX_MODULES = 64
+MAX_LEVELS = 64
+"""The most output levels a module may have (tables grow as levels squared)."""
 
 _NAMES = {
     "S": {2: ("up", "down"), 3: ("up", "mid", "down")},
@@ -88,8 +90,8 @@ class RobotSpec:
             raise ValueError(f"RobotSpec.pattern has {len(p)} modules; at most {MAX_MODULES}")
         if isinstance(self.n_levels, bool) or not isinstance(self.n_levels, int | np.integer):
             raise ValueError(f"RobotSpec.n_levels must be an integer, got {self.n_levels!r}")
-        if self.n_levels < 2:
-            raise ValueError(f"RobotSpec.n_levels={self.n_levels} must be at least 2")
+        if not 2 <= self.n_levels <= MAX_LEVELS:
+            raise ValueError(f"RobotSpec.n_levels={self.n_levels} must be in 2..{MAX_LEVELS}")
         for f in fields(self):
             if f.name in ("pattern", "n_levels"):
                 continue

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from multiped_lite.limits import check_int, check_seed, check_ticks
 from multiped_lite.policy import evaluate
 
 
@@ -132,13 +133,18 @@ def train(
     ticks; `multiped_lite.checkpoint.resume` continues it bitwise as if uninterrupted.
     `faults_at` ``{tick: ["reverse:4", ...]}``: the fault schedule (module doc).
     """
-    if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
-        raise ValueError(f"ticks={ticks!r} must be a positive integer")
-    schedule = check_schedule(faults_at, env.unwrapped.robot, ticks)
-    if checkpoint_every is not None and (checkpoint_path is None or checkpoint_every < 1):
-        raise ValueError("checkpoint_every needs a checkpoint_path and must be >= 1")
-    base = env.unwrapped
+    base = check_env(env)
     spec = base.robot
+    check_controller(controller, spec)
+    ticks = check_ticks(ticks, spec.n_modules)
+    seed = check_seed(seed)
+    check_int(eval_every, "eval_every", 0, none_ok=True)
+    if eval_env is not None:
+        check_env(eval_env, spec, "eval_env")
+    schedule = check_schedule(faults_at, spec, ticks)
+    check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
+    if checkpoint_every is not None and checkpoint_path is None:
+        raise ValueError(f"checkpoint_every={checkpoint_every} needs a checkpoint_path")
     res = TrainResult(
         sim=base.sim_name,
         pattern=spec.pattern,
@@ -156,6 +162,32 @@ def train(
     loop = _Loop(env, controller, res, eval_every, eval_env, checkpoint_path, checkpoint_every)
     loop.switch_faults(0)
     return loop.run(obs, 1, progress)
+
+
+def check_env(env, spec=None, name: str = "env"):
+    """The `MultipedEnv` under `env` (of the robot `spec` if given), or a TypeError."""
+    from multiped_lite.env import MultipedEnv
+
+    base = getattr(env, "unwrapped", None)
+    if not isinstance(base, MultipedEnv):
+        raise TypeError(f"{name} must be a multiped environment (make_env), got {env!r}")
+    if spec is not None and base.robot != spec:
+        raise ValueError(f"{name} robot {base.robot.pattern!r} is not the run's {spec.pattern!r}")
+    return base
+
+
+def check_controller(controller, spec) -> None:
+    """A controller has ``act`` and ``observe_cycle`` and, if it says so, the env's robot."""
+    for method in ("act", "observe_cycle"):
+        if not callable(getattr(controller, method, None)):
+            raise TypeError(f"controller {controller!r} has no method {method}()")
+    pattern = getattr(controller, "pattern", spec.pattern)
+    levels = getattr(controller, "n_levels", spec.n_levels)
+    if (pattern, levels) != (spec.pattern, spec.n_levels):
+        raise ValueError(
+            f"controller for robot {pattern!r} with {levels} levels cannot drive the env's "
+            f"robot {spec.pattern!r} with {spec.n_levels} levels"
+        )
 
 
 def check_schedule(faults_at: dict | None, spec, ticks: int) -> dict[int, list[str]]:

@@ -28,6 +28,7 @@ from typing import Any
 import ipywidgets as W
 import numpy as np
 
+from multiped_lite.limits import check_int, check_seed, check_ticks
 from multiped_lite.logic.experience import Experience
 from multiped_lite.logic.neuron import Decision, LogicNetwork
 from multiped_lite.logic.rules import Rule, RuleSet
@@ -600,14 +601,19 @@ class TrainingDashboard(_Displayable):
         record_decisions: bool = True,
         target_bl_per_s: float | None = None,
     ):
+        from multiped_lite.train import check_controller, check_env
+
         if not isinstance(network, LogicNetwork):
             raise TypeError(f"network must be a LogicNetwork, got {type(network).__name__}")
-        base = env.unwrapped
+        base = check_env(env)
         if base.robot.pattern != network.pattern:
             raise ValueError(f"env pattern {base.robot.pattern!r} != network's {network.pattern!r}")
-        if isinstance(eval_every, bool) or not isinstance(eval_every, int) or eval_every < 0:
-            raise ValueError(f"eval_every={eval_every!r} must be an integer >= 0")
-        self.env, self.network, self.seed, self.eval_every = env, network, int(seed), eval_every
+        check_controller(network, base.robot)
+        eval_every = check_int(eval_every, "eval_every", 0)
+        if eval_env is not None:
+            check_env(eval_env, base.robot, "eval_env")
+        self.env, self.network, self.eval_every = env, network, eval_every
+        self.seed = check_seed(seed)
         if eval_every and eval_env is None:
             from multiped_lite.env import make_env
 
@@ -627,11 +633,11 @@ class TrainingDashboard(_Displayable):
         `TrainResult` of the whole run so far."""
         from multiped_lite.train import _Loop
 
-        for name, v in (("ticks", ticks), ("update_every", update_every)):
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
-                raise ValueError(f"{name}={v!r} must be a positive integer")
+        n = self.env.unwrapped.robot.n_modules
+        check_ticks(ticks, n)
+        check_int(update_every, "update_every", 1)
+        end = check_ticks(self.tick + ticks, n, f"{self.tick} ticks so far + ticks")
         env, net = self.env, self.network
-        end = self.tick + ticks
         first = self._res is None
         res = self._empty(end) if first else self._res.extended(end)
         self._res = res

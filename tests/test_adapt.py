@@ -76,10 +76,10 @@ def test_bad_schedules_name_the_problem(schedule, words):
 
 
 def test_check_timing():
-    check_timing(0, 1)
+    check_timing(0, 1, 6)
     for at, ticks, words in [(5, 5, "not inside"), (-1, 5, "not inside"), (True, 5, "integer")]:
-        with pytest.raises(ValueError, match=words):
-            check_timing(at, ticks)
+        with pytest.raises((ValueError, TypeError), match=words):
+            check_timing(at, ticks, 6)
 
 
 def test_recovery_metrics_on_constructed_curves():
@@ -251,12 +251,12 @@ def test_adapt_writes_summary_and_plot(tmp_path):
         (["--fault", "bogus:1"], "unknown kind"),
         (["--fault", "reverse"], "expected the form reverse:MODULE"),
         (["--fault", "stuck:2:7"], "level 7 is out of range"),
-        (["--at", "3000"], "--at 3000 must be less than --ticks 3000"),
-        (["--at", "500", "--ticks", "400"], "--at 500 must be less than --ticks 400"),
-        (["--at", "-5"], "--at -5 must be >= 0"),
+        (["--at", "3000"], "--at=3000 must be an integer in 0..2999"),
+        (["--at", "500", "--ticks", "400"], "--at=500 must be an integer in 0..399"),
+        (["--at", "-5"], "--at=-5 must be an integer in 0..2999"),
         (["--sim", "mujoco"], "unknown simulator"),
         (["--pattern", "SLX"], "pattern"),
-        (["--fault", ","], "--fault is empty"),
+        (["--fault", ","], "--fault ',' is empty"),
     ],
 )
 def test_adapt_cli_errors_are_one_line_with_status_2(argv, words, capsys):

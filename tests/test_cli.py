@@ -64,7 +64,7 @@ def test_walk_writes_a_gif(tmp_path, capsys):
         (["walk", "--cycles", "ten"], "--cycles"),
         (["walk", "--seed", "x"], "--seed"),
         (["walk", "--sim", "bullet", "--pattern", "SXL"], "pattern"),
-        (["walk", "--gif", "/no/such/folder/a.gif"], "does not exist"),
+        (["walk", "--gif", "/no/such/folder/a.gif"], "missing"),
         (["fly"], "invalid choice"),
         ([], "required"),
     ],

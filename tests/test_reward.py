@@ -95,7 +95,7 @@ def test_return_rule_after_a_cap_starts_from_the_current_level():
     ],
 )
 def test_bad_parameters(kwargs, word):
-    with pytest.raises(ValueError, match=word):
+    with pytest.raises((ValueError, TypeError), match=word):
         StepCycleReward(**kwargs)
 
 

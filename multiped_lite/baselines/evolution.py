@@ -13,6 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from multiped_lite.baselines.simple import check_fraction
+from multiped_lite.limits import MAX_TICKS, check_int
+
 
 @dataclass
 class EvolutionResult:
@@ -56,10 +59,18 @@ def evolve(
 ) -> EvolutionResult:
     """Run a (μ, λ)-ES until `budget_ticks` simulated ticks are used (from random tables, or
     from `parents`, which are evaluated again first: the robot may have changed)."""
-    spec = env.unwrapped.robot
+    from multiped_lite.train import check_env
+
+    spec = check_env(env).robot
     k, n = spec.n_levels, spec.n_modules
-    if mu < 1 or lam < mu:
-        raise ValueError(f"need 1 <= mu <= lam, got mu={mu}, lam={lam}")
+    check_int(budget_ticks, "budget_ticks", 1, MAX_TICKS)
+    check_int(period, "period", 1, MAX_TICKS)
+    check_int(eval_cycles, "eval_cycles", 1, MAX_TICKS)
+    check_int(mu, "mu", 1)
+    check_int(lam, "lam", mu)
+    check_int(seed, "seed", 0)  # any seed of numpy's generator (a restart adds an offset)
+    if mutation_rate is not None:
+        check_fraction(mutation_rate, "mutation_rate")
     if parents is not None:
         parents = [np.asarray(p, dtype=np.int64) for p in parents]
         if not parents or any(p.shape != (period, n) for p in parents):

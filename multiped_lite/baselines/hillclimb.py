@@ -18,6 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from multiped_lite.baselines.simple import check_fraction, check_learner
+from multiped_lite.limits import MAX_TICKS, check_int
+
 STAGES = ("settle", "measure")
 
 
@@ -44,10 +47,10 @@ class HillClimb:
         p_type: float = 0.5,
         random_state: int | None = None,
     ) -> None:
-        if settle < 0 or measure < 1:
-            raise ValueError(f"settle={settle} must be >= 0 and measure={measure} >= 1")
-        if not 0 <= p_type <= 1:
-            raise ValueError(f"p_type={p_type} must be in [0, 1]")
+        check_learner(pattern, n_levels, random_state)
+        check_int(settle, "settle", 0, MAX_TICKS)
+        check_int(measure, "measure", 1, MAX_TICKS)
+        check_fraction(p_type, "p_type")
         self.pattern, self.n_levels = pattern, n_levels
         self.settle, self.measure, self.p_type = settle, measure, p_type
         self.random_state = random_state

@@ -24,6 +24,7 @@ under ``$XDG_CACHE_HOME/multiped-lite`` (or ``~/.cache/multiped-lite``).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
@@ -35,6 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from multiped_lite.faults import FaultsLike, check_faults
+from multiped_lite.files import atomic_write
+from multiped_lite.logic.formats import parse_json
 from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.robot import RobotSpec
 
@@ -294,8 +297,8 @@ def oracle(
     path = _cache_path(sim, spec, defaults, fault_strs)
     if cache and path.exists():
         try:
-            return OracleResult(**json.loads(path.read_text()))
-        except (ValueError, TypeError) as e:
+            return _cached(path)
+        except (OSError, ValueError, TypeError) as e:
             warnings.warn(f"ignoring a broken oracle cache file {path}: {e}", stacklevel=2)
     if sim == "bullet":
         lite = oracle("lite", spec, cache=cache, faults=fault_strs, **settings)
@@ -329,8 +332,27 @@ def oracle(
     if fault_strs:
         result.settings["faults"] = fault_strs
     if cache:
+        text = json.dumps(result.to_dict(), indent=1, allow_nan=False)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(result.to_dict(), indent=1))
-        tmp.replace(path)
+        with contextlib.suppress(OSError):  # the temporary of versions before atomic_write
+            path.with_suffix(".tmp").unlink()
+        with atomic_write(path, "w") as f:
+            f.write(text)
     return result
+
+
+def _cached(path: Path) -> OracleResult:
+    """A cached result (ValueError / TypeError if the file is not one)."""
+    doc = parse_json(path.read_text(encoding="utf-8"), f"{path}")
+    if not isinstance(doc, dict):
+        raise TypeError(f"expected a JSON object, found {type(doc).__name__}")
+    res = OracleResult(**doc)
+    gait = np.asarray(res.gait)
+    if (
+        not isinstance(res.bl_per_s, float)
+        or gait.ndim != 2
+        or gait.dtype.kind != "i"
+        or gait.shape[0] != res.period
+    ):
+        raise ValueError(f"bl_per_s={res.bl_per_s!r}, gait of shape {gait.shape}: not a result")
+    return res

@@ -14,6 +14,9 @@ import itertools
 
 import numpy as np
 
+from multiped_lite.baselines.simple import check_fraction, check_learner, check_positive
+from multiped_lite.limits import check_int
+
 MODES = ("independent", "joint")
 REWARDS = ("progress", "cycle")
 
@@ -39,6 +42,11 @@ class QLearning:
             raise ValueError(f"mode={mode!r}: use one of {MODES}")
         if reward not in REWARDS:
             raise ValueError(f"reward={reward!r}: use one of {REWARDS}")
+        check_learner(pattern, n_levels, random_state)
+        for name, v in (("alpha", alpha), ("gamma", gamma), ("epsilon", epsilon)):
+            check_fraction(v, name)
+        check_positive(reward_scale, "reward_scale")
+        check_int(max_joint_actions, "max_joint_actions", 1)
         n = len(pattern)
         if mode == "joint" and n_levels**n > max_joint_actions:
             raise ValueError(

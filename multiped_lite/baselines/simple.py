@@ -3,17 +3,42 @@ run as a (non-learning) controller."""
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 
 from multiped_lite.gaits import gait_table
+from multiped_lite.limits import MAX_SEED, check_int
 from multiped_lite.policy import TablePolicy
 from multiped_lite.robot import RobotSpec
+
+
+def check_learner(pattern, n_levels, random_state) -> None:
+    """A learner's robot (as `RobotSpec` checks it) and seed (None or 0..MAX_SEED)."""
+    RobotSpec(pattern=pattern, n_levels=n_levels)
+    check_int(random_state, "random_state", 0, MAX_SEED, none_ok=True)
+
+
+def check_fraction(value, name: str) -> float:
+    """`value` as a float in [0, 1], or an error naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 <= value <= 1:
+        raise ValueError(f"{name}={value!r} must be a number in [0, 1]")
+    return float(value)
+
+
+def check_positive(value, name: str) -> float:
+    """`value` as a finite float > 0, or an error naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < value < math.inf:
+        raise ValueError(f"{name}={value!r} must be a finite number > 0")
+    return float(value)
 
 
 class RandomPolicy:
     """Uniformly random levels every tick; it learns nothing."""
 
     def __init__(self, pattern: str = "SLSLSL", n_levels: int = 3, *, random_state=None):
+        check_learner(pattern, n_levels, random_state)
         self.pattern, self.n_levels, self.random_state = pattern, n_levels, random_state
         self.rng_ = np.random.default_rng(random_state)
 

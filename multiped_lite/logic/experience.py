@@ -9,18 +9,29 @@ statistics. Records without reward are never used for statistics.
 
 from __future__ import annotations
 
+import numbers
 import os
 from typing import Any
 
 import numpy as np
 
-from .formats import FormatError, read_npz, write_npz
+from multiped_lite.limits import MAX_RECORDS, check_int
+
+from .formats import MAX_CODES, FormatError, read_npz, write_npz
 
 __all__ = ["Experience"]
 
 _KIND = "multiped-lite.experience"
 _VERSION = 1
 _COLUMNS = ("tick", "neuron", "inputs", "output", "reward", "cycle")
+_INT64_MAX = int(np.iinfo(np.int64).max)
+
+
+def _check_robot(pattern, n_levels) -> tuple[str | None, int | None]:
+    """The robot identity (pattern, n_levels) of an experience, None where unknown."""
+    if pattern is not None and (not isinstance(pattern, str) or not 0 < len(pattern) <= MAX_CODES):
+        raise ValueError(f"pattern={pattern!r} must be a non-empty string of module types")
+    return pattern, check_int(n_levels, "n_levels", 2, MAX_CODES, none_ok=True)
 
 
 class Experience:
@@ -31,15 +42,24 @@ class Experience:
     n_inputs : number of inputs per neuron.
     window : keep at most this many most recent records (bounded memory); None = all.
     capacity : initial allocation (grows by doubling).
+    pattern, n_levels : the robot the records come from (its module types and output
+        levels), when known: a search or network of another robot refuses them
+        (:meth:`check_fits`). None: plain data of no particular robot.
     """
 
-    def __init__(self, n_inputs: int = 2, window: int | None = None, capacity: int = 1024) -> None:
-        if n_inputs < 1:
-            raise ValueError("n_inputs must be >= 1")
-        if window is not None and window < 1:
-            raise ValueError("window must be a positive number of records or None")
-        self.n_inputs = int(n_inputs)
-        self.window = None if window is None else int(window)
+    def __init__(
+        self,
+        n_inputs: int = 2,
+        window: int | None = None,
+        capacity: int = 1024,
+        *,
+        pattern: str | None = None,
+        n_levels: int | None = None,
+    ) -> None:
+        self.n_inputs = check_int(n_inputs, "n_inputs", 1, MAX_CODES)
+        self.window = check_int(window, "window", 1, MAX_RECORDS, none_ok=True)
+        capacity = check_int(capacity, "capacity", 0, MAX_RECORDS)
+        self.pattern, self.n_levels = _check_robot(pattern, n_levels)
         cap = max(16, int(capacity))
         self._tick = np.zeros(cap, np.int64)
         self._neuron = np.zeros(cap, np.int16)
@@ -170,6 +190,11 @@ class Experience:
         """Append one tick: one record per neuron (0..n-1) with shared or per-neuron inputs."""
         outputs = np.asarray(outputs)
         n = outputs.shape[0]
+        if self.pattern is not None and n != len(self.pattern):
+            raise ValueError(
+                f"{n} outputs at tick {tick}: this experience is of the {len(self.pattern)} "
+                f"modules of pattern {self.pattern!r}"
+            )
         inputs = np.asarray(inputs)
         if inputs.shape[-1] != self.n_inputs:
             raise ValueError(f"expected {self.n_inputs} inputs per record, got {inputs.shape[-1]}")
@@ -199,9 +224,15 @@ class Experience:
         many records got the reward (0 if none were found, e.g. dropped by the window).
         """
         if last_tick < first_tick:
-            raise ValueError("last_tick < first_tick")
-        if not np.isfinite(r):
-            raise ValueError(f"reward must be finite, got {r!r}")
+            raise ValueError(f"last_tick={last_tick} < first_tick={first_tick}")
+        value = r[()] if isinstance(r, np.ndarray) and r.shape == () else r
+        if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+            raise TypeError(f"reward r={r!r} of ticks {first_tick}..{last_tick} must be a number")
+        if not np.isfinite(value):
+            raise ValueError(
+                f"reward r={r!r} of the cycle of ticks {first_tick}..{last_tick} must be a "
+                "finite number"
+            )
         t = self.tick
         lo = int(np.searchsorted(t, first_tick, "left"))
         hi = int(np.searchsorted(t, last_tick, "right"))
@@ -260,10 +291,13 @@ class Experience:
         """Exact equality of all columns (NaN == NaN) and settings."""
         if not isinstance(other, Experience) or len(self) != len(other):
             return False
-        if (self.n_inputs, self.window, self._next_cycle) != (
+        mine = (self.n_inputs, self.window, self._next_cycle, self.pattern, self.n_levels)
+        if mine != (
             other.n_inputs,
             other.window,
             other._next_cycle,
+            other.pattern,
+            other.n_levels,
         ):
             return False
         a, b = self.columns(), other.columns()
@@ -297,46 +331,36 @@ class Experience:
             "next_cycle": self._next_cycle,
             "n_records": len(self),
             "n_dropped": self.n_dropped,
+            "pattern": self.pattern,
+            "n_levels": self.n_levels,
         }
         return header, {k: np.ascontiguousarray(v) for k, v in self.columns().items()}
 
     @classmethod
     def from_state(cls, header: dict[str, Any], arrays: dict[str, np.ndarray], source="state"):
         """Inverse of :meth:`state`; :class:`FormatError` if inconsistent."""
-        try:
-            n = int(header["n_records"])
-            exp = cls(
-                n_inputs=int(header["n_inputs"]), window=header["window"], capacity=max(n, 16)
-            )
-            expected = {
-                "tick": ((n,), np.int64),
-                "neuron": ((n,), np.int16),
-                "inputs": ((n, exp.n_inputs), np.int16),
-                "output": ((n,), np.int16),
-                "reward": ((n,), np.float64),
-                "cycle": ((n,), np.int64),
-            }
-            for k, (shape, dtype) in expected.items():
-                if k not in arrays:
-                    raise FormatError(f"{source}: corrupt experience, column {k!r} is missing")
-                a = arrays[k]
-                if a.shape != shape or a.dtype != dtype:
-                    raise FormatError(
-                        f"{source}: corrupt experience, column {k!r} has shape {a.shape} "
-                        f"dtype {a.dtype}, expected {shape} {np.dtype(dtype)}"
-                    )
-            if n and np.any(np.diff(arrays["tick"]) < 0):
-                raise FormatError(f"{source}: corrupt experience, ticks out of order")
-            for k in expected:
-                getattr(exp, "_" + k)[:n] = arrays[k]
-            exp._stop = n
-            exp._next_cycle = int(header["next_cycle"])
-            exp.n_dropped = int(header.get("n_dropped", 0))
-        except (KeyError, TypeError, ValueError) as exc:
-            if isinstance(exc, FormatError):
-                raise
-            raise FormatError(f"{source}: corrupt experience header ({exc!r})") from exc
+        shapes = {k: (np.shape(a), getattr(a, "dtype", None)) for k, a in arrays.items()}
+        h = _check_header(header, shapes, source)
+        _check_columns(h, arrays, source)
+        n = h["n_records"]
+        exp = cls(
+            h["n_inputs"], h["window"], max(n, 16), pattern=h["pattern"], n_levels=h["n_levels"]
+        )
+        for k in _COLUMNS:
+            getattr(exp, "_" + k)[:n] = arrays[k]
+        exp._stop = n
+        exp._next_cycle = h["next_cycle"]
+        exp.n_dropped = h["n_dropped"]
         return exp
+
+    def check_fits(self, pattern: str, n_levels: int, what: str = "network") -> None:
+        """Refuse to feed these records to a `what` of another robot (pattern, n_levels)."""
+        mine = (self.pattern or pattern, self.n_levels or n_levels)
+        if mine != (pattern, n_levels):
+            raise ValueError(
+                f"this experience is of robot {mine[0]!r} with {mine[1]} levels; it does not "
+                f"fit a {what} of robot {pattern!r} with {n_levels} levels"
+            )
 
     def save(self, path: str | os.PathLike) -> None:
         """Save to a versioned ``.npz`` (no pickle) with a JSON header."""
@@ -346,5 +370,76 @@ class Experience:
     @classmethod
     def load(cls, path: str | os.PathLike) -> Experience:
         """Load a file written by :meth:`save`; :class:`FormatError` if corrupt or foreign."""
-        head, arrays = read_npz(path, _KIND, _VERSION, _COLUMNS)
-        return cls.from_state(head, arrays, source=str(path))
+        source = str(path)
+        head, arrays = read_npz(
+            path, _KIND, _VERSION, _COLUMNS, lambda h, shapes: _check_header(h, shapes, source)
+        )
+        return cls.from_state(head, arrays, source=source)
+
+
+def _check_header(header: Any, shapes: dict, source: str) -> dict[str, Any]:
+    """The header's fields, checked, and the column shapes it implies checked against
+    `shapes` (name -> (shape, dtype)), before any column is allocated."""
+    if not isinstance(header, dict):
+        raise FormatError(f"{source}: corrupt experience header ({type(header).__name__})")
+    try:
+        for key in ("n_inputs", "window", "next_cycle", "n_records"):
+            if key not in header:
+                raise ValueError(f"field {key!r} is missing")
+        h = {
+            "n_inputs": check_int(header["n_inputs"], "n_inputs", 1, MAX_CODES),
+            "window": check_int(header["window"], "window", 1, MAX_RECORDS, none_ok=True),
+            "next_cycle": check_int(header["next_cycle"], "next_cycle", 0, _INT64_MAX),
+            "n_records": check_int(header["n_records"], "n_records", 0, MAX_RECORDS),
+            "n_dropped": check_int(header.get("n_dropped", 0), "n_dropped", 0, _INT64_MAX),
+        }
+        h["pattern"], h["n_levels"] = _check_robot(header.get("pattern"), header.get("n_levels"))
+        n, window = h["n_records"], h["window"]
+        if window is not None and n > window:
+            raise ValueError(f"n_records={n} is more than window={window} records")
+    except (TypeError, ValueError) as exc:
+        raise FormatError(f"{source}: corrupt experience header: {exc}") from None
+    expected = {
+        "tick": ((n,), np.int64),
+        "neuron": ((n,), np.int16),
+        "inputs": ((n, h["n_inputs"]), np.int16),
+        "output": ((n,), np.int16),
+        "reward": ((n,), np.float64),
+        "cycle": ((n,), np.int64),
+    }
+    for k, (shape, dtype) in expected.items():
+        if k not in shapes:
+            raise FormatError(f"{source}: corrupt experience, column {k!r} is missing")
+        got_shape, got_dtype = shapes[k]
+        if got_shape != shape or got_dtype != dtype:
+            raise FormatError(
+                f"{source}: corrupt experience, column {k!r} has shape {got_shape} "
+                f"dtype {got_dtype}, expected {shape} {np.dtype(dtype)} (n_records={n})"
+            )
+    return h
+
+
+def _check_columns(h: dict[str, Any], arrays: dict[str, np.ndarray], source: str) -> None:
+    """The records' values: ticks in order, neurons, levels and inputs in range, cycle ids
+    below next_cycle, rewards finite where rewarded."""
+    tick, cycle, reward = arrays["tick"], arrays["cycle"], arrays["reward"]
+    bad = None
+    if len(tick) and np.any(np.diff(tick) < 0):
+        bad = "ticks out of order"
+    for k, hi in (
+        ("neuron", None if h["pattern"] is None else len(h["pattern"])),
+        ("output", h["n_levels"]),
+        ("inputs", None),
+    ):
+        a = arrays[k]
+        if bad is None and a.size and (a.min() < 0 or (hi is not None and a.max() >= hi)):
+            v = int(a.min()) if a.min() < 0 else int(a.max())
+            bad = f"{k} value {v} outside 0..{'' if hi is None else hi - 1}"
+    if bad is None and len(cycle) and (cycle.min() < -2 or cycle.max() >= h["next_cycle"]):
+        bad = f"cycle ids {int(cycle.min())}..{int(cycle.max())} outside -2..next_cycle-1"
+    rewarded = cycle >= 0
+    if bad is None and not np.all(np.isfinite(reward[rewarded])):
+        k = int(np.flatnonzero(rewarded & ~np.isfinite(reward))[0])
+        bad = f"reward={reward[k]} of the record at tick {int(tick[k])} is not finite"
+    if bad is not None:
+        raise FormatError(f"{source}: corrupt experience, {bad}")

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from multiped_lite.limits import check_int
+
 from .experience import Experience
 from .predicates import InputPredicate, NeuronPredicate, TypePredicate, Vocabulary
 from .rules import Rule, RuleSet
@@ -181,6 +183,8 @@ class LogicNeuron:
 
     def set_rules(self, rules: RuleSet | None, index: _RuleIndex | None = None) -> None:
         """Use ``rules`` from now on (``index``: a prebuilt shared lookup)."""
+        if index is None:
+            _check_vocabulary(rules, self.vocabulary)
         self.rules = rules
         self._index = index or _RuleIndex(rules, self.vocabulary, self.use_roots)
         self._greedy_cache: dict[tuple, Decision] = {}
@@ -244,6 +248,96 @@ class LogicNeuron:
             f"LogicNeuron(module {self.index + 1}, type {self.module_type}, "
             f"{n} rules, epsilon={self.epsilon})"
         )
+
+
+def _ints(x, name: str, n: int | None = None, lo: int | None = None, hi: int | None = None):
+    """`x` as a list of integers in lo..hi (of length `n` if given), or TypeError/ValueError."""
+    if not isinstance(x, list) or (n is not None and len(x) != n):
+        count = "" if n is None else f"{n} "
+        raise TypeError(f"state {name}={x!r} must be a list of {count}integers")
+    return [check_int(v, f"state {name}", lo, hi) for v in x]
+
+
+def _check_state(state, n: int, L: int, n_inputs: int) -> dict:
+    """The fields of a :meth:`LogicNetwork.state_dict` state, each typed and in range
+    (``n`` neurons, ``L`` levels): ValueError / TypeError naming the first that is not."""
+    if not isinstance(state, dict):
+        raise TypeError(f"a network state must be a mapping, got {type(state).__name__}")
+    for key in ("rng", "experience", "rules", "n_cycles", "variant", "tick_obs", "last_tick"):
+        if key not in state:
+            raise ValueError(f"the network state has no field {key!r}")
+    check_int(state["n_cycles"], "state n_cycles", 0)
+    check_int(state["last_tick"], "state last_tick", none_ok=True)
+    check_int(state.get("mismatch_n", 0), "state mismatch_n", 0)
+    if state.get("sent") is not None:
+        _ints(state["sent"], "sent", n, 0, L - 1)
+    spans = state.get("rule_spans", {})
+    if not isinstance(spans, dict) or not all(
+        isinstance(sp, list) and all(isinstance(x, list) and len(x) == 2 for x in sp)
+        for sp in spans.values()
+    ):
+        raise TypeError("state rule_spans must map formulas to lists of [from, to] ticks")
+    for name, width in (("tick_obs", n_inputs), ("tick_act", n), ("tick_var", None)):
+        rows = state.get(name, [])
+        if not isinstance(rows, list) or not all(isinstance(r, list) and len(r) == 2 for r in rows):
+            raise TypeError(f"state {name} must be a list of [tick, values]")
+        for t, x in rows:
+            check_int(t, f"state {name} tick")
+            _ints(x, name, width, 0)
+    for name, width in (("separated", 2), ("rejoined", 3)):
+        for row in _rows(state.get(name, []), name):
+            _ints(row, name, width)
+            check_int(row[0], f"state {name} neuron", 0, n - 1)
+    for row in _rows(state.get("variant_queue", []), "variant_queue"):
+        if len(row) != 4 or not isinstance(row[0], str):
+            raise TypeError(
+                f"state variant_queue entry {row!r} must be [group, members, phase, level]"
+            )
+        _ints(row[1], "variant_queue members", None, 0, n - 1)
+        _ints(row[2], "variant_queue phase", n_inputs, 0)
+        check_int(row[3], "state variant_queue level", 0, L - 1)
+    _check_variant(state["variant"], n, L, n_inputs)
+    return state
+
+
+def _rows(x, name: str) -> list:
+    if not isinstance(x, list) or not all(isinstance(r, list) for r in x):
+        raise TypeError(f"state {name}={x!r} must be a list of lists")
+    return x
+
+
+def _check_variant(v, n: int, L: int, n_inputs: int) -> None:
+    """A held gait variant of a saved state (None, a phase variant or a whole-cycle one)."""
+    if v is None:
+        return
+    if not isinstance(v, dict) or not isinstance(v.get("type"), str):
+        raise TypeError(f"state variant={v!r} must be a mapping with a 'type'")
+    if "table" in v:
+        for row in _rows(v["table"], "variant table"):
+            _ints(row, "variant table", n, 0, L - 1)
+        check_int(v.get("pos"), "state variant pos", 0)
+        check_int(v.get("ticks"), "state variant ticks", 1)
+        if not v["table"]:
+            raise ValueError("state variant table is empty")
+        return
+    _ints(v.get("members"), "variant members", None, 0, n - 1)
+    _ints(v.get("phase"), "variant phase", n_inputs, 0)
+    check_int(v.get("level"), "state variant level", 0, L - 1)
+    check_int(v.get("cycles_left"), "state variant cycles_left")
+
+
+def _check_vocabulary(rules: RuleSet | None, voc: Vocabulary) -> None:
+    """Refuse the rules of another robot (pattern, levels, inputs or output symbols)."""
+    mine = None if rules is None else rules.vocabulary
+    if mine is None or mine is voc:
+        return
+    if (mine.pattern, mine.n_levels, mine.input_sizes, mine.symbols) != (
+        voc.pattern,
+        voc.n_levels,
+        voc.input_sizes,
+        voc.symbols,
+    ):
+        raise ValueError(f"rules of the vocabulary {mine!r} do not fit a neuron of {voc!r}")
 
 
 def _replace(d: Decision, level: int, voc: Vocabulary, reason: str) -> Decision:
@@ -405,7 +499,9 @@ class LogicNetwork:
             min_gain=self.min_gain,
             max_depth=self.max_depth,
         )
-        self.experience_ = Experience(voc.n_inputs, window=self.window)
+        self.experience_ = Experience(
+            voc.n_inputs, window=self.window, pattern=voc.pattern, n_levels=voc.n_levels
+        )
         self.neurons_ = [
             LogicNeuron(i, voc, None, self.epsilon, self.use_roots, self.rng_)
             for i in range(voc.n_neurons)
@@ -490,6 +586,8 @@ class LogicNetwork:
     def fit(self, experience: Experience | None = None) -> LogicNetwork:
         """Run SPI on ``experience`` (default: the network's own) and use the rules."""
         exp = self.experience_ if experience is None else experience
+        if isinstance(exp, Experience):
+            exp.check_fits(self.vocabulary_.pattern, self.vocabulary_.n_levels)
         self.search_.fit(exp)
         self._set_rules(self.search_.rules_, exp.last_tick)
         return self
@@ -881,31 +979,52 @@ class LogicNetwork:
         return state, out
 
     def load_state_dict(self, state: dict, arrays: dict[str, np.ndarray]) -> None:
-        """Restore a :meth:`state_dict` (into a network built with the same parameters)."""
+        """Restore a :meth:`state_dict` (into a network built with the same parameters);
+        a state that does not fit raises ValueError / TypeError naming the field."""
+        voc, n, W = self.vocabulary_, self.n_neurons, self.mismatch_window
+        state = _check_state(state, n, voc.n_levels, voc.n_inputs)
         self.reset()
         exp_arrays = {k[4:]: a for k, a in arrays.items() if k.startswith("exp.")}
-        self.experience_ = Experience.from_state(state["experience"], exp_arrays)
-        if self.experience_.n_inputs != self.vocabulary_.n_inputs:
+        head = state["experience"]
+        if isinstance(head, dict):  # (a state of an older version knows no robot: this one)
+            head = {**head, "pattern": head.get("pattern") or voc.pattern}
+            head["n_levels"] = head.get("n_levels") or voc.n_levels
+        self.experience_ = Experience.from_state(head, exp_arrays, "state experience")
+        self.experience_.check_fits(voc.pattern, voc.n_levels)
+        if self.experience_.n_inputs != voc.n_inputs:
             raise ValueError("the saved experience does not fit this network's inputs")
-        spans = {f: [list(s) for s in sp] for f, sp in state["rule_spans"].items()}
+        rules = RuleSet.from_dict(state["rules"], "state rules")
+        _check_vocabulary(rules, voc)
+        spans = {f: [list(s) for s in sp] for f, sp in state.get("rule_spans", {}).items()}
         self.separated_ = [[int(j), int(t)] for j, t in state.get("separated", [])]
         self.rejoined_ = [[int(j), int(a), int(t)] for j, a, t in state.get("rejoined", [])]
         for j in self._apart:
             self.groups_[j] = f"module {j + 1}"
         self.search_.separate = self._apart
-        W = self.mismatch_window
         mm = arrays.get("net.mismatch")
         if mm is not None:
-            if mm.shape != (W, self.n_neurons):
-                raise ValueError("the saved mismatch history does not fit this network")
+            for key, shape in (
+                ("mismatch", (W, n)),
+                ("mismatch_tick", (W,)),
+                ("sent_ring", (W, n)),
+            ):
+                a = arrays.get(f"net.{key}")
+                if a is None or a.shape != shape or a.dtype.kind not in "iub":
+                    got = None if a is None else a.shape
+                    raise ValueError(f"the saved {key} history {got} does not fit {shape}")
             self._mismatch = mm.astype(bool)
             self._mismatch_tick = np.asarray(arrays["net.mismatch_tick"], np.int64).copy()
             self._sent_ring = np.asarray(arrays["net.sent_ring"], np.int64).copy()
         self._mismatch_n = int(state.get("mismatch_n", 0))
         self._sent = state.get("sent")
-        self._set_rules(RuleSet.from_dict(state["rules"]), None)
+        self._set_rules(rules, None)
         self.rule_spans_ = spans
-        self.rng_.bit_generator.state = state["rng"]
+        try:
+            self.rng_.bit_generator.state = state["rng"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(
+                f"state rng is not a {type(self.rng_.bit_generator).__name__} state ({exc!r})"
+            ) from None
         self.n_cycles_ = int(state["n_cycles"])
         v = state["variant"]
         if v is not None and "phase" in v:

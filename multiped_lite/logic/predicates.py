@@ -26,6 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from multiped_lite.limits import check_int
+
+from .formats import MAX_CODES
+
 __all__ = [
     "InputPredicate",
     "OutputPredicate",
@@ -124,17 +128,31 @@ Predicate = InputPredicate | OutputPredicate | NeuronPredicate | TypePredicate
 
 
 def predicate_from_dict(d: Mapping[str, Any]) -> Predicate:
-    """Inverse of ``Predicate.to_dict``."""
+    """Inverse of ``Predicate.to_dict`` (every field checked: ValueError / TypeError)."""
+    if not isinstance(d, Mapping):
+        raise TypeError(
+            f"a predicate must be a mapping such as {{'kind': 'neuron', 'j': 1}}, got {d!r}"
+        )
     kind = d.get("kind")
     if kind == "input":
-        return InputPredicate(int(d["k"]), int(d["value"]), d.get("label"))
+        label = d.get("label")
+        if label is not None and not isinstance(label, str):
+            raise TypeError(f"input predicate label={label!r} must be a string")
+        k = check_int(d.get("k"), "input predicate k", 1, MAX_CODES)
+        return InputPredicate(k, check_int(d.get("value"), "input value", 0, MAX_CODES), label)
     if kind == "output":
-        return OutputPredicate(str(d["symbol"]))
+        return OutputPredicate(_text(d.get("symbol"), "output predicate symbol"))
     if kind == "neuron":
-        return NeuronPredicate(int(d["j"]))
+        return NeuronPredicate(check_int(d.get("j"), "neuron predicate j", 1, MAX_CODES))
     if kind == "type":
-        return TypePredicate(str(d["module_type"]))
+        return TypePredicate(_text(d.get("module_type"), "type predicate module_type"))
     raise ValueError(f"unknown predicate kind {kind!r} in {dict(d)!r}")
+
+
+def _text(value: Any, name: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise TypeError(f"{name}={value!r} must be a non-empty string")
+    return value
 
 
 def default_symbols(module_type: str, n_levels: int) -> tuple[str, ...]:
@@ -197,8 +215,13 @@ class Vocabulary:
         self.neuron_predicates_enabled = bool(neuron_predicates)
         self.output_symbols_spec = output_symbols
         self.input_labels = None if input_labels is None else tuple(input_labels)
-        if self.input_labels is not None and len(self.input_labels) != len(sizes):
-            raise ValueError("input_labels needs one entry (or None) per input")
+        if self.input_labels is not None and (
+            len(self.input_labels) != len(sizes)
+            or any(
+                x is not None and len(x) < s for x, s in zip(self.input_labels, sizes, strict=True)
+            )
+        ):
+            raise ValueError("input_labels needs one entry (None or a label per value) per input")
 
         self.module_types: tuple[str, ...] = tuple(dict.fromkeys(pattern))
         self.neuron_types: tuple[str, ...] = tuple(pattern)
@@ -351,14 +374,31 @@ class Vocabulary:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Vocabulary:
+        """Inverse of :meth:`to_dict` (every field checked: ValueError / TypeError)."""
+        if not isinstance(d, Mapping):
+            raise TypeError(f"vocabulary must be a mapping, got {type(d).__name__}")
+        for key in ("pattern", "n_levels", "input_sizes", "output_symbols"):
+            if key not in d:
+                raise ValueError(f"vocabulary field {key!r} is missing")
+        pattern, sizes = d["pattern"], d["input_sizes"]
+        if not isinstance(pattern, str) or not 0 < len(pattern) <= MAX_CODES:
+            raise TypeError(f"vocabulary pattern={pattern!r} must be a non-empty string")
+        if not isinstance(sizes, list) or not 0 < len(sizes) <= MAX_CODES:
+            raise TypeError(f"vocabulary input_sizes={sizes!r} must be a non-empty list")
+        for key in ("type_predicates", "neuron_predicates"):
+            if not isinstance(d.get(key, False), bool):
+                raise TypeError(f"vocabulary {key}={d[key]!r} must be true or false")
+        labels = d.get("input_labels")
+        if labels is not None and not isinstance(labels, list):
+            raise TypeError(f"vocabulary input_labels={labels!r}: one list (or null) per input")
         return cls(
-            pattern=d["pattern"],
-            n_levels=d["n_levels"],
-            input_sizes=d["input_sizes"],
+            pattern=pattern,
+            n_levels=check_int(d["n_levels"], "vocabulary n_levels", 2, MAX_CODES),
+            input_sizes=[check_int(s, "vocabulary input size", 1, MAX_CODES) for s in sizes],
             output_symbols=d["output_symbols"],
             type_predicates=d.get("type_predicates", False),
             neuron_predicates=d.get("neuron_predicates", True),
-            input_labels=d.get("input_labels"),
+            input_labels=labels,
         )
 
     def __eq__(self, other: object) -> bool:

@@ -13,12 +13,15 @@ was accepted by the SPI search and links to the parent it refined.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from multiped_lite.limits import check_int
 
 from .formats import FormatError, read_json, write_json
 from .predicates import (
@@ -35,6 +38,30 @@ __all__ = ["Rule", "RuleSet"]
 
 _KIND = "multiped-lite.rules"
 _VERSION = 1
+
+
+def _real(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"{name}={value!r} must be a number")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{name}={str(value)[:12]}... is too large for a number") from None
+
+
+def _unknown(p: Predicate, voc: Vocabulary) -> str | None:
+    """Why premise predicate `p` is not one of `voc`'s (None: it is)."""
+    if isinstance(p, NeuronPredicate) and not p.j <= voc.n_neurons:
+        return f"{p} names module {p.j}, the robot {voc.pattern!r} has {voc.n_neurons}"
+    if isinstance(p, InputPredicate) and not (
+        p.k <= voc.n_inputs and p.value < voc.input_sizes[p.k - 1]
+    ):
+        return f"{p} is not an input of the vocabulary (input sizes {list(voc.input_sizes)})"
+    if isinstance(p, TypePredicate) and p.module_type not in voc.module_types:
+        return f"{p}: no module of type {p.module_type!r} in {voc.pattern!r}"
+    if isinstance(p, OutputPredicate):
+        return f"{p}: an output predicate is a conclusion, not a premise"
+    return None
 
 
 def _canonical(premise: Iterable[Predicate]) -> tuple[Predicate, ...]:
@@ -207,21 +234,53 @@ class Rule:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Rule:
-        concl = predicate_from_dict(d["conclusion"])
-        if not isinstance(concl, OutputPredicate):
-            raise ValueError("a rule's conclusion must be an output predicate")
-        return cls(
-            premise=tuple(predicate_from_dict(p) for p in d["premise"]),
-            conclusion=concl,
-            estimate=float(d["estimate"]),
-            n_records=int(d["n_records"]),
-            support=float(d["support"]),
-            p_value=None if d["p_value"] is None else float(d["p_value"]),
-            parent=d["parent"],
-            id=int(d["id"]),
-            maximal=bool(d.get("maximal", False)),
-            root=bool(d.get("root", False)),
-        )
+        """Inverse of :meth:`to_dict`: every field typed (ValueError / TypeError naming it);
+        see :meth:`check` for the values."""
+        if not isinstance(d, dict):
+            raise TypeError(f"a rule must be a mapping, got {d!r}")
+        rid = check_int(d.get("id"), "rule id", -1)  # (-1: not in a rule set)
+        try:
+            premise = d.get("premise")
+            if not isinstance(premise, list):
+                raise TypeError(f"premise={premise!r} must be a list of predicates")
+            concl = predicate_from_dict(d.get("conclusion"))
+            if not isinstance(concl, OutputPredicate):
+                raise ValueError(f"conclusion {concl} must be an output predicate")
+            p_value, parent = d.get("p_value"), d.get("parent")
+            for key in ("maximal", "root"):
+                if not isinstance(d.get(key, False), bool):
+                    raise TypeError(f"{key}={d[key]!r} must be true or false")
+            return cls(
+                premise=tuple(predicate_from_dict(p) for p in premise),
+                conclusion=concl,
+                estimate=_real(d.get("estimate"), "estimate"),
+                n_records=check_int(d.get("n_records"), "n_records", 0),
+                support=_real(d.get("support"), "support"),
+                p_value=None if p_value is None else _real(p_value, "p_value"),
+                parent=check_int(parent, "parent", 0, none_ok=True),
+                id=rid,
+                maximal=d.get("maximal", False),
+                root=d.get("root", False),
+            )
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"rule #{rid}: {exc}") from None
+
+    def check(self, vocabulary: Vocabulary | None = None) -> None:
+        """Its numbers finite and in range and, with a `vocabulary`, every predicate known
+        to it (a rule naming module 99 of a 6-module robot is refused): ValueError."""
+        bad = None
+        if not math.isfinite(self.estimate):
+            bad = f"estimate={self.estimate!r} is not a finite number"
+        elif not (math.isfinite(self.support) and self.support >= 0):
+            bad = f"support={self.support!r} must be a finite number >= 0"
+        elif self.p_value is not None and not 0 <= self.p_value <= 1:
+            bad = f"p_value={self.p_value!r} must be in 0..1"
+        elif vocabulary is not None:
+            bad = next(filter(None, (_unknown(p, vocabulary) for p in self.premise)), None)
+            if bad is None and self.conclusion.symbol not in vocabulary.symbol_index:
+                bad = f"conclusion {self.conclusion}: symbol unknown ({list(vocabulary.symbols)})"
+        if bad is not None:
+            raise ValueError(f"rule #{self.id}: {bad}")
 
     def same_as(self, other: Rule) -> bool:
         """Exact equality of formula, statistics and links."""
@@ -346,7 +405,12 @@ class RuleSet:
         }
 
     def save(self, path: str | os.PathLike) -> None:
-        """Save as versioned JSON."""
+        """Save as versioned JSON (atomically: a failing save leaves the old file as it was)."""
+        for r in self.rules:
+            try:
+                r.check(self.vocabulary)
+            except ValueError as exc:
+                raise ValueError(f"{path}: cannot save these rules: {exc}") from None
         p = self._payload()
         write_json(
             path, _KIND, _VERSION, {k: v for k, v in p.items() if k not in ("format", "version")}
@@ -363,13 +427,23 @@ class RuleSet:
 
     @classmethod
     def from_dict(cls, doc: dict[str, Any], source: str = "rules") -> RuleSet:
-        """Inverse of :meth:`to_dict`; :class:`FormatError` if corrupt."""
+        """Inverse of :meth:`to_dict`; :class:`FormatError` naming what is wrong."""
         try:
-            vocab = None if doc["vocabulary"] is None else Vocabulary.from_dict(doc["vocabulary"])
+            if not isinstance(doc, dict):
+                raise TypeError(f"a rules document must be a mapping, got {type(doc).__name__}")
+            for key in ("vocabulary", "rules"):
+                if key not in doc:
+                    raise ValueError(f"field {key!r} is missing")
+            voc = None if doc["vocabulary"] is None else Vocabulary.from_dict(doc["vocabulary"])
+            meta = doc.get("meta")
+            if not isinstance(doc["rules"], list) or not isinstance(meta, dict | None):
+                raise TypeError("'rules' must be a list and 'meta' a mapping")
             rules = [Rule.from_dict(d) for d in doc["rules"]]
-            return cls(rules, vocab, doc.get("meta"))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise FormatError(f"{source}: corrupt rules file ({exc!r})") from exc
+            for r in rules:
+                r.check(voc)
+            return cls(rules, voc, meta)
+        except (TypeError, ValueError) as exc:
+            raise FormatError(f"{source}: corrupt rules file: {exc}") from None
 
     def same_as(self, other: RuleSet) -> bool:
         """Exact equality of all rules, links and the vocabulary."""

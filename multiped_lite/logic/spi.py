@@ -41,7 +41,7 @@ from .predicates import (
 )
 from .rules import Rule, RuleSet
 from .significance import TESTS, GroupComparison, compare_groups, mask_product
-from .statistics import CellMasks, CycleStatistics, check_options
+from .statistics import CellMasks, CycleStatistics, check_options, check_records
 
 __all__ = ["EvidenceTable", "SPISearch"]
 
@@ -78,13 +78,7 @@ class EvidenceTable(CellMasks):
         n = len(r)
         self.n_records = n
         if n:
-            if neuron.min() < 0 or neuron.max() >= voc.n_neurons:
-                raise ValueError("experience has neuron indices outside the vocabulary")
-            if level.min() < 0 or level.max() >= voc.n_levels:
-                raise ValueError("experience has output levels outside 0..n_levels-1")
-            sizes = np.array(voc.input_sizes)
-            if inputs.min() < 0 or np.any(inputs.max(axis=0) >= sizes):
-                raise ValueError(f"experience has inputs outside the ranges {voc.input_sizes}")
+            check_records(voc, neuron, inputs, level)
         # cell key = ((neuron * s1 + x1) * s2 + x2 ...) * L + level
         key = neuron.copy()
         for k, s in enumerate(voc.input_sizes):
@@ -443,6 +437,9 @@ class SPISearch:
             raise ValueError("alpha must be in (0, 1)")
         t0 = time.perf_counter()
         voc = self.vocabulary
+        if not isinstance(experience, Experience):
+            raise TypeError(f"fit needs an Experience, got {type(experience).__name__}")
+        experience.check_fits(voc.pattern, voc.n_levels, "search")
         sep = tuple(sorted({int(j) for j in getattr(self, "separate", ())}))
         if any(not 0 <= j < voc.n_neurons for j in sep):
             raise ValueError(f"separate={list(sep)}: neurons are 0..{voc.n_neurons - 1}")

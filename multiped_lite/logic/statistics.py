@@ -31,7 +31,7 @@ from .experience import Experience
 from .predicates import NeuronPredicate, OutputPredicate, Predicate, Vocabulary
 from .significance import TESTS, GroupComparison, compare_sums
 
-__all__ = ["CellMasks", "CycleStatistics", "CycleEvidence", "Split"]
+__all__ = ["CellMasks", "CycleStatistics", "CycleEvidence", "Split", "check_records"]
 
 EVIDENCE = ("cycle", "record")
 _DENSE_SPACE = 1 << 22  # cell keys up to this are mapped with an array, beyond with a dict
@@ -222,12 +222,7 @@ class CycleStatistics:
         level = exp.output[pos].astype(np.int64)
         reward = exp.reward[pos]
         ids = exp.cycle[pos]
-        if neuron.min() < 0 or neuron.max() >= voc.n_neurons:
-            raise ValueError("experience has neuron indices outside the vocabulary")
-        if level.min() < 0 or level.max() >= voc.n_levels:
-            raise ValueError("experience has output levels outside 0..n_levels-1")
-        if inputs.min() < 0 or np.any(inputs.max(axis=0) >= np.array(voc.input_sizes)):
-            raise ValueError(f"experience has inputs outside the ranges {voc.input_sizes}")
+        check_records(voc, neuron, inputs, level)
         # cell key = ((neuron * s1 + x1) * s2 + x2 ...) * L + level (as EvidenceTable)
         key = neuron.copy()
         for k, s in enumerate(voc.input_sizes):
@@ -315,6 +310,27 @@ class CycleStatistics:
     ) -> CycleEvidence:
         """The statistics of one fit (test values of the current rewards)."""
         return CycleEvidence(self, test, evidence, binarize_at)
+
+
+def check_records(voc: Vocabulary, neuron, inputs, level) -> None:
+    """Rewarded records (non-empty columns) of neurons, inputs and levels `voc` knows."""
+    if neuron.min() < 0 or neuron.max() >= voc.n_neurons:
+        j = int(neuron.min() if neuron.min() < 0 else neuron.max())
+        raise ValueError(
+            f"experience has neuron index {j}, outside 0..{voc.n_neurons - 1} of the "
+            f"vocabulary of pattern {voc.pattern!r}"
+        )
+    if level.min() < 0 or level.max() >= voc.n_levels:
+        lv = int(level.min() if level.min() < 0 else level.max())
+        raise ValueError(
+            f"experience has output level {lv}, outside 0..{voc.n_levels - 1} "
+            f"(the vocabulary's {voc.n_levels} levels)"
+        )
+    if inputs.min() < 0 or np.any(inputs.max(axis=0) >= np.array(voc.input_sizes)):
+        lo, hi = inputs.min(axis=0).tolist(), inputs.max(axis=0).tolist()
+        raise ValueError(
+            f"experience has inputs outside the ranges {voc.input_sizes} (min {lo}, max {hi})"
+        )
 
 
 def check_options(test: str, evidence: str) -> None:

@@ -9,6 +9,8 @@ switches them at once (the next `step` drives the motors from the faulty level->
 table `level_table`, and a friction fault changes the feet's contact friction now). They
 stay across `reset` — a reset robot is still broken, its rest pose is "every command at
 level 0" of the faulty table — until the next `set_faults`.
+
+After `close` a simulator refuses `reset`, `step` and `render` with one clear error.
 """
 
 from __future__ import annotations
@@ -19,7 +21,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from multiped_lite.faults import Fault, FaultsLike, check_faults, fault_table, friction_factor
+from multiped_lite.limits import check_int
 from multiped_lite.robot import RobotSpec
+
+MAX_IMAGE_SIDE = 4096
+"""The widest and tallest image a simulator renders (pixels)."""
+
+
+def check_image_size(size, name: str = "render_size") -> tuple[int, int]:
+    """`size` as (width, height), each an integer in 1..MAX_IMAGE_SIDE, or an error naming it."""
+    if isinstance(size, str) or not hasattr(size, "__len__") or len(size) != 2:
+        raise ValueError(f"{name}={size!r} must be a pair (width, height) of pixels")
+    width, height = size
+    for side, v in (("width", width), ("height", height)):
+        check_int(v, f"{name}={tuple(size)!r}: {side}", 1, MAX_IMAGE_SIDE)
+    return int(width), int(height)
 
 
 @dataclass(frozen=True)
@@ -43,6 +59,7 @@ class Simulator(abc.ABC):
         # the angle (rad) each module's motors drive to for each commanded level
         self.level_table: np.ndarray = spec.level_angle_table()
         self.friction_factor = 1.0  # on the feet's ground friction
+        self.closed = False
 
     def set_faults(self, faults: FaultsLike) -> None:
         """Make the robot faulty (or healthy with ``[]``) from now on (see the module doc)."""
@@ -77,5 +94,13 @@ class Simulator(abc.ABC):
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
         """An RGB image (height, width, 3) of the robot, uint8."""
 
-    def close(self) -> None:  # noqa: B027 - optional hook, most backends hold nothing
-        """Release native resources."""
+    def check_open(self) -> None:
+        """Raise a RuntimeError if the simulator was closed."""
+        if self.closed:
+            raise RuntimeError(
+                f"the {self.name} model is closed: build a new one (make_env) to run again"
+            )
+
+    def close(self) -> None:
+        """Release native resources (backends extend this); closing twice is fine."""
+        self.closed = True

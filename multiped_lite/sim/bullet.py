@@ -22,7 +22,7 @@ import sys
 import numpy as np
 
 from multiped_lite.robot import RobotSpec
-from multiped_lite.sim.base import BodyPose, Simulator
+from multiped_lite.sim.base import BodyPose, Simulator, check_image_size
 
 PHYSICS_HZ = 240  # physics steps per simulated second
 SETTLE_S = 0.5  # simulated seconds the robot settles at reset before tick 0
@@ -93,6 +93,7 @@ class BulletSimulator(Simulator):
 
     # --- world ---------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> None:
+        self.check_open()
         pb, c = self._p, self._client
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
@@ -253,6 +254,7 @@ class BulletSimulator(Simulator):
 
     # --- protocol ------------------------------------------------------------------
     def step(self, levels: np.ndarray) -> None:
+        self.check_open()
         levels = np.asarray(levels, dtype=int)
         self._targets = self.level_table[np.arange(self.spec.n_modules), levels]
         self._drive(self._targets)
@@ -260,10 +262,12 @@ class BulletSimulator(Simulator):
             self._client.stepSimulation()
 
     def limb_angles(self) -> np.ndarray:
+        self.check_open()
         states = self._client.getJointStates(self._robot, self._joint_ids[0::2])
         return np.array([st[0] for st in states])
 
     def body_pose(self) -> BodyPose:
+        self.check_open()
         (x, y, z), q = self._client.getBasePositionAndOrientation(self._robot)
         rot = self._client.getMatrixFromQuaternion(q)  # row-major 3x3
         d = self._centre  # the row centre lies at (d, 0, 0) in module 1's frame
@@ -271,6 +275,8 @@ class BulletSimulator(Simulator):
         return BodyPose(float(x + rot[0] * d), float(y + rot[3] * d), float(z + rot[6] * d), yaw)
 
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
+        self.check_open()
+        width, height = check_image_size((width, height), "render (width, height)")
         c, s = self._client, self.spec
         pose = self.body_pose()
         view = c.computeViewMatrixFromYawPitchRoll(
@@ -288,6 +294,7 @@ class BulletSimulator(Simulator):
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
     def close(self) -> None:
+        super().close()
         if self._client is not None:
             try:
                 self._client.disconnect()

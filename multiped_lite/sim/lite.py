@@ -34,7 +34,7 @@ import numpy as np
 import pymunk
 
 from multiped_lite.robot import RobotSpec
-from multiped_lite.sim.base import BodyPose, Simulator
+from multiped_lite.sim.base import BodyPose, Simulator, check_image_size
 
 try:  # pymunk's C functions: its property setters cost more than the physics here
     from pymunk._chipmunk import lib as _cp
@@ -172,6 +172,7 @@ class LiteSimulator(Simulator):
 
         The model has no randomness: `seed` is accepted for the protocol.
         """
+        self.check_open()
         s = self.spec
         n = s.n_modules
         space = pymunk.Space()
@@ -504,6 +505,7 @@ class LiteSimulator(Simulator):
 
     # --- protocol ------------------------------------------------------------------
     def step(self, levels: np.ndarray) -> None:
+        self.check_open()
         levels = np.asarray(levels, dtype=int)
         targets = self.level_table[self._mod_range, levels]
         err0 = targets - self._angles
@@ -597,7 +599,10 @@ class LiteSimulator(Simulator):
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
         from multiped_lite.viz import render_lite
 
+        self.check_open()
+        width, height = check_image_size((width, height), "render (width, height)")
         return render_lite(self.snapshot(), self.spec, width, height)
 
     def close(self) -> None:
+        super().close()
         self._plans.clear()

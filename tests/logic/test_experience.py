@@ -1,4 +1,6 @@
 import json
+import struct
+import zipfile
 
 import numpy as np
 import pytest
@@ -93,6 +95,13 @@ def _rewrite_header(src, dst, **changes):
     np.savez(dst, **arrays)
 
 
+def _data_start(data: bytes, info: zipfile.ZipInfo) -> int:
+    """Offset of a zip member's compressed data (after its local header)."""
+    o = info.header_offset
+    name_len, extra_len = struct.unpack("<HH", data[o + 26 : o + 30])
+    return o + 30 + name_len + extra_len
+
+
 def test_corrupt_and_foreign_files_raise_clear_errors(tmp_path):
     exp = planted_experience(100, random_state=0)
     good = tmp_path / "good.npz"
@@ -130,7 +139,10 @@ def test_corrupt_and_foreign_files_raise_clear_errors(tmp_path):
         Experience.load(wrong_n)
 
     # flip bytes inside the compressed payload: zip CRC / zlib / header checks catch it
-    for pos in (len(data) // 4, len(data) // 3, len(data) // 2):
+    # (not in a local header's size fields, which zip readers ignore)
+    with zipfile.ZipFile(good) as zf:
+        infos = zf.infolist()[1:4]
+    for pos in [_data_start(data, i) + i.compress_size // 2 for i in infos]:
         flipped = tmp_path / f"flipped{pos}.npz"
         b = bytearray(data)
         b[pos] ^= 0xFF

@@ -1,0 +1,82 @@
+"""The kit's bounds on sizes and numbers, and the checks that name a bad value.
+
+The bounds come from memory and time on a laptop-sized machine: a training run keeps its
+history (inputs, actions, progress) and its experience (one record per module and tick) in
+memory, so the longest run allowed is the one that fits in :data:`MEMORY_BUDGET_BYTES`, and
+never more than :data:`MAX_TICKS` (about 29 days of robot time; hours of computing).
+
+>>> check_seed(3)
+3
+>>> check_seed(-1)
+Traceback (most recent call last):
+...
+ValueError: seed=-1 must be an integer in 0..4294967295
+>>> max_ticks(6) > 10**6
+True
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+MAX_SEED = 2**32 - 1
+"""Seeds are 32-bit unsigned integers (what numpy, gymnasium and PyBullet all accept)."""
+
+MAX_TICKS = 10_000_000
+"""The longest run in ticks, whatever the robot (time: ~3 h of lite training at 6 modules)."""
+
+MEMORY_BUDGET_BYTES = 4 * 2**30
+"""What one run's history and experience may hold in memory."""
+
+# one training tick keeps: obs (2 int64), actions (n int64), progress and forward (2 float64)
+# in the history; one experience record per module (tick int64, neuron int16, 2 inputs
+# int16, output int16, reward float64, cycle int64 = 32 bytes), doubled while it grows
+_HISTORY_BYTES = 8 * 4
+_RECORD_BYTES = 2 * 32
+
+MAX_RECORDS = MEMORY_BUDGET_BYTES // _RECORD_BYTES
+"""The most records an experience (in memory or in a file) may hold."""
+
+
+def max_ticks(n_modules: int) -> int:
+    """The longest training run for a robot of `n_modules` modules."""
+    per_tick = _HISTORY_BYTES + 8 * n_modules + _RECORD_BYTES * n_modules
+    return int(min(MAX_TICKS, MEMORY_BUDGET_BYTES // per_tick))
+
+
+def check_int(
+    value: Any, name: str, lo: int | None = None, hi: int | None = None, *, none_ok=False
+) -> int | None:
+    """`value` as an int within lo..hi (bools, floats and strings refused), or ValueError."""
+    if value is None and none_ok:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}={value!r} must be an integer, got {type(value).__name__}")
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        lo_s = "" if lo is None else str(lo)
+        hi_s = "" if hi is None else str(hi)
+        if hi is None:
+            raise ValueError(f"{name}={v} must be an integer >= {lo_s}")
+        if lo is None:
+            raise ValueError(f"{name}={v} must be an integer <= {hi_s}")
+        raise ValueError(f"{name}={v} must be an integer in {lo_s}..{hi_s}")
+    return v
+
+
+def check_seed(seed: Any, name: str = "seed") -> int:
+    """A seed in 0..MAX_SEED, or a ValueError / TypeError naming it."""
+    return check_int(seed, name, 0, MAX_SEED)
+
+
+def check_ticks(ticks: Any, n_modules: int, name: str = "ticks") -> int:
+    """A run length in 1..max_ticks(n_modules), or an error naming the bound and why."""
+    hi = max_ticks(n_modules)
+    v = check_int(ticks, name, 1)
+    if v > hi:
+        raise ValueError(
+            f"{name}={v} is more than {hi} ticks, the longest run the kit keeps in memory "
+            f"for {n_modules} modules"
+        )
+    return v
