@@ -43,12 +43,11 @@ def _digest(*arrays: np.ndarray) -> str:
 
 
 def _train_run(sim: str, seed: int, variant: str) -> dict:
+    from multiped_lite import make_env
     from multiped_lite.experiment import VARIANTS, make_network, rule_counts
     from multiped_lite.policy import evaluate
     from multiped_lite.robot import RobotSpec
     from multiped_lite.train import train
-
-    from multiped_lite import make_env
 
     spec = RobotSpec(pattern="SLSLSL")
     env_opts = VARIANTS[variant]["env"]
