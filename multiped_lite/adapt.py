@@ -200,7 +200,7 @@ def adapt(
     from multiped_lite import plots
     from multiped_lite.env import check_simulator, make_env
     from multiped_lite.experiment import VARIANTS, check_variant, make_network, rules_markdown
-    from multiped_lite.files import check_out, write_text
+    from multiped_lite.files import check_out, check_target, write_text
     from multiped_lite.train import train
 
     check_simulator(sim)
@@ -218,6 +218,11 @@ def adapt(
     for name, v in (("oracle_settings", oracle_settings), ("net_overrides", net_overrides)):
         if v is not None and not isinstance(v, dict):
             raise TypeError(f"{name}={v!r} must be a dict or None")
+    check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
+    if checkpoint_every is not None:  # (train checks it too, but after the oracles' search)
+        if checkpoint_path is None:
+            raise ValueError(f"checkpoint_every={checkpoint_every} needs a checkpoint_path")
+        check_target(checkpoint_path, "checkpoint_path")
     if out is not None:
         out = check_out(out, ARTEFACTS)
     t0 = time.perf_counter()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,10 +15,16 @@ from multiped_lite.files import atomic_write
 
 def check_gif_path(path: str | Path) -> Path:
     """`path` where a GIF may be written: its folder exists and it is not a folder or a
-    non-empty file of another kind (which it would overwrite); else a ValueError naming it."""
+    non-empty file of another kind (which it would overwrite); else a ValueError naming it.
+    A symbolic link is judged by the file it points to (that file is what gets written)."""
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"cannot write the GIF {str(path)!r}: it is a folder")
+    if path.is_symlink() and not path.exists() and not Path(os.path.realpath(path)).parent.is_dir():
+        raise ValueError(
+            f"cannot write the GIF {str(path)!r}: it is a symbolic link to a missing folder "
+            f"({os.readlink(path)!r})"
+        )
     if not path.parent.is_dir():
         raise ValueError(
             f"cannot write the GIF {str(path)!r}: folder {str(path.parent)!r} is missing"

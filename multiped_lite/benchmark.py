@@ -245,10 +245,16 @@ def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
     path = out / "benchmark.json"
     if not path.exists():
         return None
+    from multiped_lite.logic.formats import parse_json
+
     try:
-        old = json.loads(path.read_text())
+        text = path.read_text(encoding="utf-8")
+    except (OSError, ValueError) as e:
+        raise ValueError(f"cannot merge into {path}: not a benchmark result ({e})") from None
+    old = parse_json(text, f"cannot merge into {path}: not a benchmark result")  # no NaN
+    try:
         missing = sorted(set(_MERGED) - set(old))
-    except (OSError, ValueError, TypeError, RecursionError) as e:
+    except TypeError as e:
         raise ValueError(f"cannot merge into {path}: not a benchmark result ({e})") from None
     if missing:
         raise ValueError(f"cannot merge into {path}: not a benchmark result (no {missing})")
@@ -328,9 +334,21 @@ def markdown_table(summary: list[dict]) -> str:
 def _write(out: Path, result: dict) -> None:
     from multiped_lite.files import write_text
 
-    write_text(out / "benchmark.json", json.dumps(result, indent=1) + "\n")
+    text = json.dumps(_finite(result), indent=1, allow_nan=False)  # JSON has no NaN
+    write_text(out / "benchmark.json", text + "\n")
     write_text(out / "benchmark.md", markdown_table(result["summary"]))
     plot_benchmark(result, out / "benchmark.png")
+
+
+def _finite(x):
+    """`x` with every NaN or infinite float replaced by None (JSON's null)."""
+    if isinstance(x, float):
+        return x if np.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    return x
 
 
 def plot_benchmark(result: dict, path) -> None:

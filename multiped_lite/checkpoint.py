@@ -231,13 +231,20 @@ def resume(
     """Continue a checkpointed run to its total ticks; returns the whole `TrainResult`.
 
     The continued run keeps writing checkpoints every `checkpoint_every` ticks (default:
-    the interval of the run that wrote `path`) to `checkpoint_path` (default: `path`).
+    the interval of the run that wrote `path`) to `checkpoint_path` (default: `path`); both
+    are checked before the replay.
     """
     from multiped_lite.env import make_env
+    from multiped_lite.files import check_target
     from multiped_lite.robot import RobotSpec
     from multiped_lite.train import TrainResult, _Loop, check_schedule
 
+    check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
     header, arrays = read_checkpoint(path)
+    every = checkpoint_every if checkpoint_every is not None else header.get("checkpoint_every")
+    target = None if every is None else (checkpoint_path or path)
+    if target is not None:
+        check_target(target, "checkpoint_path")
     spec = RobotSpec.from_dict(header["spec"])
     cinfo = header["controller"]
     schedule = check_schedule(header["faults_at"] or {}, spec, header["total_ticks"])
@@ -275,27 +282,37 @@ def resume(
     )
     for k in ("obs", "actions", "progress_m", "forward_m"):
         getattr(res, k)[:tick] = arrays[k]
-    obs, _ = env.reset(seed=header["seed"])
+    try:
+        obs = _replay(path, env, res, tick, schedule, header["seed"])
+    except BaseException:
+        env.close()
+        raise
+    loop = _Loop(env, controller, res, header["eval_every"], eval_env, target, every)
+    loop.sync_eval_faults(tick)
+    return loop.run(obs, tick + 1, progress)
+
+
+def _replay(path, env, res, tick: int, schedule: dict, seed: int) -> np.ndarray:
+    """Rebuild the physics by replaying the recorded actions, each tick checked against the
+    recorded input, progress and position; the input after `tick` ticks."""
+    obs, _ = env.reset(seed=seed)
     if 0 in schedule:
         env.unwrapped.set_faults(schedule[0])
-    for t in range(tick):  # rebuild the physics by replaying the recorded actions
+    for t in range(tick):
         if not np.array_equal(obs, res.obs[t]):
             raise CheckpointError(
                 f"{path}: replaying the recorded actions gives a different input at tick "
                 f"{t + 1}; the simulator does not reproduce this run"
             )
-        obs, _, _, _, info = env.step(res.actions[t])
-        if info["forward_m"] != res.forward_m[t]:
-            raise CheckpointError(
-                f"{path}: replaying the recorded actions moves the robot differently at tick "
-                f"{t + 1}; the simulator does not reproduce this run"
-            )
+        obs, progress, _, _, info = env.step(res.actions[t])
+        for name, got in (("progress_m", progress), ("forward_m", info["forward_m"])):
+            recorded = float(getattr(res, name)[t])
+            if got != recorded:
+                raise CheckpointError(
+                    f"{path}: replaying the recorded actions moves the robot differently at "
+                    f"tick {t + 1} ({name} {got!r}, recorded {recorded!r}); the simulator does "
+                    "not reproduce this run"
+                )
         if t + 1 in schedule:
             env.unwrapped.set_faults(schedule[t + 1])
-    every = checkpoint_every if checkpoint_every is not None else header.get("checkpoint_every")
-    if every is not None and (isinstance(every, bool) or not isinstance(every, int) or every < 1):
-        raise CheckpointError(f"{path}: bad checkpoint interval {every!r}")
-    target = None if every is None else (checkpoint_path or path)
-    loop = _Loop(env, controller, res, header["eval_every"], eval_env, target, every)
-    loop.sync_eval_faults(tick)
-    return loop.run(obs, tick + 1, progress)
+    return obs

@@ -17,7 +17,9 @@ repeated items, and with ``--gif`` at most :data:`GIF_MEMORY_BYTES` of frames (e
 refused) before the work; a GIF is written only to a ``.gif`` path and never over a file
 that is not a GIF.
 
-Errors exit with status 2 and one line ``multiped-lite: error: ...``, never a traceback.
+Errors exit with status 2 and one line ``multiped-lite: error: ...``, never a traceback;
+a value longer than :data:`LONG_VALUE` characters shows there as its first
+:data:`SHOWN_CHARS` and "…".
 An unexpected failure (a bug) prints one line ``multiped-lite: internal error ...`` and
 exits with status 1. Set ``MULTIPED_LITE_DEBUG=1`` to see the traceback of any error too.
 Ctrl-C exits 130.
@@ -43,6 +45,12 @@ GIF_SIZE = (320, 240)
 
 GIF_MEMORY_BYTES = 256 * 2**20
 """What a walk's GIF frames may take in memory (all are kept until the GIF is written)."""
+
+LONG_VALUE = 100
+"""A value the user gave of more characters is shown in a message as its first
+:data:`SHOWN_CHARS` and "…"."""
+
+SHOWN_CHARS = 60
 
 DEBUG_VARIABLE = "MULTIPED_LITE_DEBUG"
 """Set it to 1 to see the traceback of an error above its one line."""
@@ -171,10 +179,11 @@ def _check_gif(gif: Path) -> None:
     check_gif_path(gif)
     if gif.suffix.lower() != ".gif":
         raise CliError(f"--gif {gif}: the file name must end in .gif")
+    folder = Path(os.path.realpath(gif)).parent  # a symbolic link's target is written
     try:
-        check_writable(gif.parent)
+        check_writable(folder)
     except OSError as e:
-        raise CliError(f"cannot write {gif}: folder {gif.parent}: {e.strerror or e}") from None
+        raise CliError(f"cannot write {gif}: folder {folder}: {e.strerror or e}") from None
 
 
 def _check_cycles(cycles: int, gait, spec, gif: bool) -> None:
@@ -230,7 +239,10 @@ def cmd_adapt(args: argparse.Namespace) -> int:
     check_seed(args.seed, "--seed")
     check_ticks(args.ticks, spec.n_modules, "--ticks")
     check_int(args.at, "--at", 0, args.ticks - 1)
-    faults = check_faults(args.fault, spec)
+    try:
+        faults = check_faults(args.fault, spec)
+    except ValueError as e:
+        raise CliError(f"--fault: {e}") from None
     if not faults:
         raise CliError(f"--fault {args.fault!r} is empty: give a fault such as reverse:4")
     _out_folder(args.out, ARTEFACTS)
@@ -262,7 +274,8 @@ def cmd_adapt(args: argparse.Namespace) -> int:
     print(
         ("not recovered to 85%" if rec is None else f"recovered to 85% in {rec} ticks")
         + f"; rules after the fault: {s['specific_rules_for_fault_module']} naming the faulty "
-        f"module, {s['specific_rules_elsewhere']} naming others, {s['rules_after_fault']}"
+        f"module, {s['specific_rules_elsewhere']} naming others; all: "
+        f"{_counts(s['rules_after_fault'])}"
     )
     apart = ", ".join(
         f"module {a['module']} from tick {a['tick']}"
@@ -341,9 +354,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         if frac is not None
         else "oracle speed is 0"
     )
+    reached = s["ticks_to_85pct"]
+    when = "not reached" if reached is None else f"from tick {reached}"
     print(
-        f"85% of the oracle from tick {s['ticks_to_85pct']}; rules: {s['rules_general']} general,"
-        f" specific {s['rules_specific']}; controller {s['controller_ms_per_tick']:.2f} ms/tick"
+        f"85% of the oracle {when}; rules: {s['rules_general']} general, specific: "
+        f"{_counts(s['rules_specific'])}; controller {s['controller_ms_per_tick']:.2f} ms/tick"
     )
     files = sorted(
         p.name for p in Path(args.out).iterdir() if p.is_file() and p.stat().st_mtime >= started
@@ -405,12 +420,33 @@ def _debug() -> None:
         traceback.print_exc()
 
 
-def _one_line(e: BaseException) -> str:
-    text = " ".join(str(e).split("\n")).strip()
+def _one_line(e: BaseException, values: list[str] = ()) -> str:
+    text = _shortened(" ".join(str(e).split("\n")).strip(), values)
     return text or type(e).__name__
 
 
+def _shortened(message: str, values: list[str]) -> str:
+    """`message` with each long value of `values` (the command's arguments, and each
+    comma-separated item of one), quoted or not, cut to its first SHOWN_CHARS and "…"."""
+    long = {v for a in values for v in (a, *a.split(",")) if len(v) > LONG_VALUE}
+    for v in sorted(long, key=len, reverse=True):  # a list before its items
+        quoted = repr(v)
+        message = message.replace(quoted, f"{repr(v[:SHOWN_CHARS])[:-1]}…{quoted[-1]}")
+        message = message.replace(v, f"{v[:SHOWN_CHARS]}…")
+    return message
+
+
+def _counts(counts: dict) -> str:
+    """Rule counts ``{"general": n, "type": {"S": n}, "module": {"4": n}}`` (any of the
+    three) as text, e.g. ``"2 general, 1 for type S, 3 for module 4"``, or ``"none"``."""
+    parts = [f"{counts['general']} general"] if counts.get("general") else []
+    for kind in ("type", "module"):
+        parts += [f"{n} for {kind} {k}" for k, n in (counts.get(kind) or {}).items() if n]
+    return ", ".join(parts) or "none"
+
+
 def main(argv: list[str] | None = None) -> int:
+    values = [str(a) for a in (sys.argv[1:] if argv is None else argv)]
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -419,13 +455,13 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except (CliError, ValueError, TypeError, OSError, MemoryError) as e:
         _debug()
-        print(f"multiped-lite: error: {_one_line(e)}", file=sys.stderr)
+        print(f"multiped-lite: error: {_one_line(e, values)}", file=sys.stderr)
         return 2
     except Exception as e:
         _debug()
         print(
-            f"multiped-lite: internal error ({type(e).__name__}: {_one_line(e)}): please report "
-            f"it (set {DEBUG_VARIABLE}=1 to see the traceback)",
+            f"multiped-lite: internal error ({type(e).__name__}: {_one_line(e, values)}): please "
+            f"report it (set {DEBUG_VARIABLE}=1 to see the traceback)",
             file=sys.stderr,
         )
         return 1

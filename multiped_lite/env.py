@@ -26,8 +26,11 @@ switch the robot's faults at reset too, and updates ``options``). The observatio
 the measured angle quantized by the *nominal* level table: a reversed module 1 shows in
 the input, as it would on a real robot.
 
-Bad options are refused at construction (``render_size`` too, not at the first render),
-a bad seed at `reset`; a closed env raises a RuntimeError on `reset`, `step`, `render`.
+Bad options are refused at construction (``render_size`` too, not at the first render;
+``gui=True`` without a display, which would end the process), a bad seed at `reset`; a
+closed env raises a RuntimeError on `reset`, `step`, `render`. The constructor resets the
+robot (seed None, which is the same world as any seed: both models are deterministic), so
+`step` may come before the first `reset`.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ import numpy as np
 from gymnasium import spaces
 
 from multiped_lite.faults import Fault, FaultsLike, check_faults
-from multiped_lite.limits import check_int, check_seed
+from multiped_lite.limits import MAX_TICKS, check_int, check_seed
 from multiped_lite.reward import StepCycleReward
 from multiped_lite.robot import RobotSpec
 from multiped_lite.sim.base import Simulator, check_image_size
@@ -94,7 +97,11 @@ class MultipedEnv(gym.Env):
         check_simulator(sim)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r}: use None or 'rgb_array'")
-        max_ticks = check_int(max_ticks, "max_ticks", 1, none_ok=True)
+        max_ticks = check_int(max_ticks, "max_ticks", 1, MAX_TICKS, none_ok=True)
+        if not isinstance(gui, bool | np.bool_):
+            raise TypeError(f"gui={gui!r} must be True or False")
+        if gui and sim != "bullet":
+            raise ValueError(f"gui=True needs sim='bullet': the {sim!r} model has no window")
         reset_faults = check_faults(faults, spec)
         self.robot = spec
         self._level_angles = spec.level_angle_table()  # (modules, levels), for quantizing

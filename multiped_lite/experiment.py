@@ -114,7 +114,8 @@ def reproduce(
     progress: bool | None = None,
     oracle_settings: dict | None = None,
 ) -> dict:
-    """Train on one robot, measure against the oracle, write the artefacts to `out`."""
+    """Train on one robot, measure against the oracle, write the artefacts to `out`
+    (`ARTEFACTS`; without `animate`, a ``walk.gif`` of an earlier run there is removed)."""
     from multiped_lite.baselines.oracle import oracle
     from multiped_lite.env import check_simulator, make_env
     from multiped_lite.policy import evaluate
@@ -204,6 +205,8 @@ def _write_artefacts(
         from multiped_lite.animation import save_gif
 
         save_gif(frames, out / "walk.gif", fps=1.0 / spec.tick_s)
+    elif (out / "walk.gif").is_file():  # an earlier run's: not of this one
+        (out / "walk.gif").unlink()
     renv.close()
     write_text(out / "rules.md", rules_markdown(net.rules_))
     write_text(out / "rules.json", json.dumps(net.rules_.to_records(), indent=1) + "\n")

@@ -8,7 +8,8 @@ numbered from 1 as in the paper):
 * ``amplitude:j:f`` — module j's sweep (L) or lift (S) amplitude is reduced: its level
   angles shrink toward the middle of its range by the factor f in (0, 1].
 * ``stuck:j:l`` — module j ignores its commands and holds level l.
-* ``friction:f`` — the ground friction of every foot is multiplied by f (> 0).
+* ``friction:f`` — the ground friction of every foot is multiplied by f, in
+  (0, :data:`MAX_FRICTION_FACTOR`].
 
 A fault lives in the robot, not in the controller: the simulators drive their motors from
 the *faulty* level→angle table (`fault_table`), while the environment still quantizes the
@@ -40,6 +41,9 @@ import numpy as np
 from multiped_lite.robot import RobotSpec
 
 KINDS = ("reverse", "amplitude", "stuck", "friction")
+MAX_FRICTION_FACTOR = 100.0
+"""The largest friction factor: a hundred times the feet's friction is already far beyond any
+ground (and beyond it the models' contact forces overflow)."""
 _HAS_MODULE = {"reverse": True, "amplitude": True, "stuck": True, "friction": False}
 _HAS_VALUE = {"reverse": False, "amplitude": True, "stuck": True, "friction": True}
 _FORMS = {
@@ -105,8 +109,11 @@ class Fault:
             raise ValueError(f"fault {k!r}: the factor {v!r} is not a finite number")
         if k == "amplitude" and not 0.0 < v <= 1.0:
             raise ValueError(f"fault 'amplitude': the factor {v!r} must be in (0, 1]")
-        if k == "friction" and not v > 0.0:
-            raise ValueError(f"fault 'friction': the factor {v!r} must be positive")
+        if k == "friction" and not 0.0 < v <= MAX_FRICTION_FACTOR:
+            raise ValueError(
+                f"fault 'friction': the factor {v!r} must be positive and at most "
+                f"{MAX_FRICTION_FACTOR:g}"
+            )
         object.__setattr__(self, "value", v)
 
     # --- text form -------------------------------------------------------------------
@@ -191,13 +198,18 @@ FaultsLike = str | Fault | Iterable[str | Fault] | None
 
 
 def parse_faults(faults: FaultsLike) -> tuple[Fault, ...]:
-    """Faults from None, one fault (string or `Fault`), a comma-separated string, or a list."""
+    """Faults from None, one fault (string or `Fault`), a comma-separated string (``""``:
+    none; an empty item beside a fault, as in ``"reverse:4,"``, is refused), or a list."""
     if faults is None:
         return ()
     if isinstance(faults, Fault):
         return (faults,)
     if isinstance(faults, str):
-        return tuple(Fault.parse(p) for p in faults.split(",") if p.strip())
+        items = faults.split(",")
+        empty = [p for p in items if not p.strip()]
+        if empty and len(empty) < len(items):
+            raise ValueError(f"faults {faults!r} has an empty item: remove the extra comma")
+        return tuple(Fault.parse(p) for p in items if p.strip())
     try:
         items = list(faults)
     except TypeError:

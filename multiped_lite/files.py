@@ -3,7 +3,9 @@
 Every writer of the kit goes through :func:`atomic_write`: it writes a temporary file in the
 same folder, flushes it to disk (fsync), then renames it over the target. A process killed
 mid-write leaves only its temporary (``.NAME.PID.tmp``), which the next write of the same
-target removes once that process is gone.
+target removes once that process is gone. A target that is a symbolic link is written
+through: the file the link points to is replaced, the link stays a link. Errors name the
+path the caller gave, never the temporary.
 
 >>> import tempfile, pathlib
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.txt"
@@ -21,7 +23,14 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_write", "check_out", "check_writable", "clean_stale_temporaries", "write_text"]
+__all__ = [
+    "atomic_write",
+    "check_out",
+    "check_target",
+    "check_writable",
+    "clean_stale_temporaries",
+    "write_text",
+]
 
 
 def _temporary(path: Path, pid: int) -> Path:
@@ -53,31 +62,50 @@ def clean_stale_temporaries(path: str | os.PathLike) -> list[Path]:
     return removed
 
 
+def _named(e: OSError, given: str | os.PathLike, target: Path) -> OSError:
+    """`e` as the same kind of OSError naming the caller's path `given`, not the temporary
+    (and the file `target` it names, if `given` is a symbolic link)."""
+    why = e.strerror or str(e)
+    if os.path.islink(given):
+        why += f" (it is a symbolic link to {str(target)!r})"
+    return type(e)(e.errno, why, str(given))
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "wb", **kwargs: Any) -> Iterator[IO]:
     """Open a temporary beside `path` for writing; on success it replaces `path` whole.
 
     `mode` is ``"wb"`` or ``"w"`` (text, UTF-8 unless `encoding` is given). On any error the
-    temporary is removed and `path` is left as it was.
+    temporary is removed and `path` is left as it was; an OSError of the writing itself (a
+    missing folder, no permission, a full disk) names `path`. If `path` is a symbolic link
+    (also a dangling one), the link's target is written and the link kept.
     """
     if mode not in ("wb", "w"):
         raise ValueError(f"atomic_write mode={mode!r}: use 'wb' or 'w'")
-    path = Path(path)
+    given = path
+    path = Path(os.path.realpath(path))  # through symbolic links, to the file they name
     if path.is_dir():
-        raise IsADirectoryError(f"cannot write {path}: it is a folder")
+        raise IsADirectoryError(f"cannot write {given}: it is a folder")
     clean_stale_temporaries(path)
     tmp = _temporary(path, os.getpid())
     if mode == "w":
         kwargs.setdefault("encoding", "utf-8")
-    f = open(tmp, mode, **kwargs)  # noqa: SIM115 (closed below, before the rename)
+    try:
+        f = open(tmp, mode, **kwargs)  # noqa: SIM115 (closed below, before the rename)
+    except OSError as e:
+        raise _named(e, given, path) from None
     try:
         yield f
-        f.flush()
-        os.fsync(f.fileno())
-        f.close()
-        os.replace(tmp, path)
+        try:
+            f.flush()
+            os.fsync(f.fileno())
+            f.close()
+            os.replace(tmp, path)
+        except OSError as e:
+            raise _named(e, given, path) from None
     except BaseException:
-        f.close()
+        with contextlib.suppress(OSError):
+            f.close()
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
@@ -103,11 +131,40 @@ def check_writable(folder: str | os.PathLike) -> None:
     probe.unlink()
 
 
+def check_target(path: Any, what: str = "path") -> Path:
+    """`path` as a file `atomic_write` can write now (before the work that would write it):
+    not a folder, in an existing folder (through a symbolic link: the target's folder) that
+    can be written to; else a ValueError (TypeError for a non-path) naming `what` and it."""
+    if isinstance(path, bytes) or not isinstance(path, str | os.PathLike):
+        raise TypeError(f"{what}={path!r} must be a path (str or pathlib.Path)")
+    if not str(path).strip():
+        raise ValueError(f"{what}={str(path)!r} is not a path")
+    real = Path(os.path.realpath(path))
+    shown = f"{what}={str(path)!r}"
+    if real.is_dir():
+        raise ValueError(f"{shown} is a folder: give a file name in it")
+    if not real.parent.is_dir():
+        link = " (through a symbolic link)" if os.path.islink(path) else ""
+        raise ValueError(f"{shown}: folder {str(real.parent)!r}{link} does not exist")
+    try:
+        check_writable(real.parent)
+    except OSError as e:
+        raise ValueError(f"{shown}: cannot write there ({e.strerror or e})") from None
+    return Path(path)
+
+
 def check_out(out: str | os.PathLike, names: tuple[str, ...] = (), what: str = "out") -> Path:
     """The output folder `out`, created now (before any work) and proven writable, with none
     of the files `names` to be written there a folder; else a ValueError naming it. Folders it
     created are removed again when it refuses."""
     out = Path(out)
+    for p in (out, *out.parents):
+        if p.is_symlink() and not p.exists():
+            where = "" if p == out else f": {str(p)!r}"
+            raise ValueError(
+                f"{what}={str(out)!r}{where} is a symbolic link to a missing folder "
+                f"({os.readlink(p)!r})"
+            )
     created = [p for p in (out, *out.parents) if not p.exists()]
     try:
         if out.exists() and not out.is_dir():

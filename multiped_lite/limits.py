@@ -17,8 +17,11 @@ True
 
 from __future__ import annotations
 
+import math
 import numbers
 from typing import Any
+
+import numpy as np
 
 MAX_SEED = 2**32 - 1
 """Seeds are 32-bit unsigned integers (what numpy, gymnasium and PyBullet all accept)."""
@@ -80,3 +83,54 @@ def check_ticks(ticks: Any, n_modules: int, name: str = "ticks") -> int:
             f"for {n_modules} modules"
         )
     return v
+
+
+def check_real(
+    value: Any,
+    name: str,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    open_lo: bool = False,
+    open_hi: bool = False,
+    none_ok: bool = False,
+    of: str = "",
+) -> float | None:
+    """`value` as a finite float within lo..hi (open ends: `open_lo`, `open_hi`), or a
+    TypeError / ValueError ``"{name}={value}{of} must be ..."``; bools and strings refused.
+
+    >>> check_real(2, "alpha", 0, 1, open_lo=True, open_hi=True)
+    Traceback (most recent call last):
+    ...
+    ValueError: alpha=2 must be a finite number in (0, 1)
+    """
+    if value is None and none_ok:
+        return None
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}={value!r}{of} must be a number, got {type(value).__name__}")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ValueError(f"{name}={str(value)[:12]}...{of} is too large for a number") from None
+    below = lo is not None and (v <= lo if open_lo else v < lo)
+    above = hi is not None and (v >= hi if open_hi else v > hi)
+    if not math.isfinite(v) or below or above:
+        if lo is not None and hi is not None:
+            span = f" in {'(' if open_lo else '['}{lo}, {hi}{')' if open_hi else ']'}"
+        elif lo is not None:
+            span = f" {'>' if open_lo else '>='} {lo}"
+        elif hi is not None:
+            span = f" {'<' if open_hi else '<='} {hi}"
+        else:
+            span = ""
+        raise ValueError(f"{name}={value}{of} must be a finite number{span}")
+    return v
+
+
+def check_bool(value: Any, name: str) -> bool:
+    """`value` if it is True or False, else a TypeError naming it."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name}={value!r} must be True or False, got {type(value).__name__}")
+    return bool(value)

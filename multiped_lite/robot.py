@@ -32,6 +32,28 @@ MAX_MODULES = 64
 MAX_LEVELS = 64
 """The most output levels a module may have (tables grow as levels squared)."""
 
+# the physical range of each kind of number (lo, hi, unit): from a tabletop robot of
+# millimetre limbs and grams to one of metres and kilograms, far beyond the kit's own
+# (values outside them only make the physics overflow or stall)
+_RANGES = {
+    "_m": (1e-3, 10.0, "m"),
+    "_kg": (1e-4, 100.0, "kg"),
+    "_s": (1e-3, 10.0, "s"),
+    "_nm": (1e-4, 1e4, "N m"),
+    "_rad_s": (1e-2, 1e3, "rad/s"),
+    "_friction": (1e-3, 100.0, "(friction coefficient)"),
+}
+
+
+def _range(name: str) -> tuple[float, float, str]:
+    """The (lo, hi, unit) range of the RobotSpec field `name` (a gap may be 0)."""
+    for suffix in ("_rad_s", "_friction", "_m", "_kg", "_s", "_nm"):
+        if name.endswith(suffix):
+            lo, hi, unit = _RANGES[suffix]
+            return (0.0 if name == "module_gap_m" else lo), hi, unit
+    raise KeyError(name)
+
+
 _NAMES = {
     "S": {2: ("up", "down"), 3: ("up", "mid", "down")},
     "L": {2: ("forward", "back"), 3: ("forward", "mid", "back")},
@@ -43,7 +65,9 @@ class RobotSpec:
     """Geometry (metres, kilograms, radians, seconds) and control settings of the robot.
 
     Angles are the limb angle at level 0 and at the last level; the levels between are
-    spaced evenly. S angle: rotation below the horizontal (positive = tip down).
+    spaced evenly. Every number has a physical range (lengths 1 mm..10 m, masses
+    0.1 g..100 kg, tick 1 ms..10 s, torque, speed and friction likewise), angles within
+    [-pi/2, pi/2]. S angle: rotation below the horizontal (positive = tip down).
     L angle: sweep of the arm about the vertical (positive = foot toward the front).
     """
 
@@ -103,11 +127,10 @@ class RobotSpec:
             if f.name.endswith("_rad"):
                 if abs(v) > math.pi / 2:
                     raise ValueError(f"RobotSpec.{f.name}={v!r} is outside [-pi/2, pi/2]")
-            elif f.name == "module_gap_m":
-                if v < 0:
-                    raise ValueError(f"RobotSpec.module_gap_m={v!r} must not be negative")
-            elif v <= 0:
-                raise ValueError(f"RobotSpec.{f.name}={v!r} must be positive")
+                continue
+            lo, hi, unit = _range(f.name)
+            if not lo <= v <= hi:
+                raise ValueError(f"RobotSpec.{f.name}={v!r} must be in {lo:g}..{hi:g} {unit}")
         if self.s_angle_down_rad <= self.s_angle_up_rad:
             raise ValueError(
                 f"RobotSpec.s_angle_down_rad={self.s_angle_down_rad} must exceed "

@@ -145,6 +145,10 @@ def train(
     check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
     if checkpoint_every is not None and checkpoint_path is None:
         raise ValueError(f"checkpoint_every={checkpoint_every} needs a checkpoint_path")
+    if checkpoint_every is not None:  # written during the run: refused now, not then
+        from multiped_lite.files import check_target
+
+        check_target(checkpoint_path, "checkpoint_path")
     res = TrainResult(
         sim=base.sim_name,
         pattern=spec.pattern,

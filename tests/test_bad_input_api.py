@@ -67,6 +67,11 @@ ENV_CONSTRUCTION = [
     _case("capped_reward", dict(capped_reward=0), ValueError, "capped_reward=0"),
     _case("render_mode", dict(render_mode="human"), ValueError, "render_mode='human'"),
     _case("faults", dict(faults="reverse:9"), ValueError, "module 9"),
+    _case("faults-trailing-comma", dict(faults="reverse:4,"), ValueError, "'reverse:4,'.*empty"),
+    _case("faults-friction-huge", dict(faults="friction:1e308"), ValueError, r"1e\+308.*100"),
+    _case("max_ticks-huge", dict(max_ticks=10**30), ValueError, "max_ticks=10{30}"),
+    _case("gui-str", dict(gui="yes"), TypeError, "gui='yes' must be True or False"),
+    _case("gui-int", dict(gui=1), TypeError, "gui=1"),
 ]
 
 
@@ -299,6 +304,26 @@ RUNNER_CASES = [
     _case("evolve-budget", lambda p: evolve(_lite(), 0), ValueError, "budget_ticks=0"),
     _case("evolve-lam", lambda p: evolve(_lite(), 10, mu=4, lam=2), ValueError, "lam=2"),
     _case("spec-levels", lambda p: RobotSpec(n_levels=10**9), ValueError, "n_levels=1000000000"),
+    _case(
+        "train-checkpoint-missing-folder",
+        lambda p: train(
+            _lite(), _net(), 30, checkpoint_path=p / "no" / "c.npz", checkpoint_every=10
+        ),
+        ValueError,
+        "checkpoint_path='.*/no/c.npz': folder '.*/no' does not exist",
+    ),
+    _case(
+        "train-checkpoint-a-folder",
+        lambda p: train(_lite(), _net(), 30, checkpoint_path=p, checkpoint_every=10),
+        ValueError,
+        "checkpoint_path='.*' is a folder",
+    ),
+    _case(
+        "train-checkpoint-not-a-path",
+        lambda p: train(_lite(), _net(), 30, checkpoint_path=3, checkpoint_every=10),
+        TypeError,
+        "checkpoint_path=3 must be a path",
+    ),
 ]
 
 
@@ -344,7 +369,20 @@ def _read_only(p: Path) -> Path:
     return out
 
 
+def _dangling(p: Path, name: str = "out", target: str = "nowhere") -> Path:
+    """A symbolic link `name` in `p` to `target` (in `p`, missing)."""
+    link = p / name
+    link.symlink_to(p / target)
+    return link
+
+
 OUT_CASES = [
+    _case(
+        "reproduce-out-dangling-link",
+        lambda p: reproduce(out=_dangling(p)),
+        ValueError,
+        "out'? is a symbolic link to a missing folder .'.*/nowhere'",
+    ),
     _case("reproduce-out-file", lambda p: reproduce(out=_file(p)), ValueError, "afile"),
     _case("reproduce-out-under-file", lambda p: reproduce(out=_under_file(p)), ValueError, "sub"),
     _case(
@@ -360,6 +398,12 @@ OUT_CASES = [
         "walk.gif.*not a GIF",
     ),
     _case("adapt-out-file", lambda p: adapt(out=_file(p)), ValueError, "afile"),
+    _case(
+        "adapt-checkpoint-missing-folder",
+        lambda p: adapt(out=p / "a", checkpoint_path=p / "no" / "c.npz", checkpoint_every=10),
+        ValueError,
+        "checkpoint_path='.*/no/c.npz': folder '.*/no' does not exist",
+    ),
     _case(
         "adapt-artefact-folder",
         lambda p: adapt(out=_artefact_folder(p)),
@@ -485,6 +529,18 @@ WRITER_CASES = [
         "disk full",
     ),
     _case(
+        "text-missing-folder",
+        lambda p, m: write_text(p / "no" / "a.txt", "x"),
+        FileNotFoundError,
+        r"/no/a\.txt'$",
+    ),
+    _case(
+        "gif-link-to-missing-folder",
+        lambda p, m: save_gif(_frames(), _dangling(p, "w.gif", "nowhere/w.gif")),
+        ValueError,
+        "symbolic link to a missing folder",
+    ),
+    _case(
         "text-failing-write",
         lambda p, m: write_text(p / "old.txt", "a long text " * 1000 + "\udcff"),
         UnicodeEncodeError,
@@ -504,10 +560,37 @@ def test_a_failed_write_leaves_the_old_file_whole(tmp_path, monkeypatch, call, e
     assert _temporaries(tmp_path) == [], "no temporary left"
 
 
+def test_writers_write_through_symbolic_links(tmp_path):
+    """A link is kept and the file it names written (a link to a GIF elsewhere stays one)."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for name, write in [
+        ("a.txt", lambda p: write_text(p, "new")),
+        ("a.gif", lambda p: save_gif(_frames(), p)),
+        ("a.png", lambda p: plots.save(_figure(), p)),
+    ]:
+        target, link = elsewhere / name, tmp_path / name
+        target.write_bytes(b"")
+        link.symlink_to(target)
+        write(link)
+        assert link.is_symlink() and link.resolve() == target, name
+        assert target.stat().st_size > 0, name
+        dangling = tmp_path / ("new-" + name)
+        dangling.symlink_to(elsewhere / ("new-" + name))  # a link to a file not there yet
+        write(dangling)
+        assert dangling.is_symlink() and (elsewhere / ("new-" + name)).stat().st_size > 0
+    assert _temporaries(tmp_path) == []
+
+
 def test_a_merge_into_a_hostile_benchmark_json_is_refused(tmp_path):
     path = tmp_path / "benchmark.json"
+    nan = {
+        **dict.fromkeys(["sims", "methods", "patterns", "skipped", "runs"], []),
+        **{"seeds": 1, "ticks": 40, "baseline_factor": 20, "oracles": {"lite/SL": math.nan}},
+    }
     for text, words in [
         ("[" * 100_000 + "]" * 100_000, "not a benchmark result"),
+        (json.dumps(nan), "not a benchmark result .NaN is not a finite number"),
         (json.dumps({"sims": 1}), "not a benchmark result"),
         (
             json.dumps(

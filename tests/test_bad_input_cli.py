@@ -6,6 +6,8 @@ as an "internal error" (status 1) instead of status 2. Unwritable places are pat
 regular file and /proc, which refuse writes even to root (chmod does not).
 """
 
+import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -22,8 +24,9 @@ LONG = "S" * 64  # the largest robot: the shortest longest run
 @pytest.fixture
 def place(tmp_path, monkeypatch):
     """The current folder (where the default --out goes), holding a regular file, folders (one
-    named .gif, one holding a folder named as an artefact), a non-GIF named .gif and a bad
-    benchmark.json; the work replaced by a trap."""
+    named .gif, one holding a folder named as an artefact), a non-GIF named .gif, bad
+    benchmark.json files and symbolic links to a missing folder; the work replaced by a
+    trap."""
     (tmp_path / "afile").write_text("not a folder\n")
     (tmp_path / "adir").mkdir()
     (tmp_path / "adir.gif").mkdir()
@@ -31,6 +34,10 @@ def place(tmp_path, monkeypatch):
     (tmp_path / "res" / "summary.json").mkdir(parents=True)
     (tmp_path / "old").mkdir()
     (tmp_path / "old" / "benchmark.json").write_text("[1, 2\n")
+    (tmp_path / "nan").mkdir()
+    (tmp_path / "nan" / "benchmark.json").write_text(json.dumps(_NAN_RESULT))
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    (tmp_path / "dangling.gif").symlink_to(tmp_path / "nowhere" / "w.gif")
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv(cli.DEBUG_VARIABLE, raising=False)
 
@@ -48,11 +55,17 @@ def place(tmp_path, monkeypatch):
     return tmp_path
 
 
+_NAN_RESULT = {
+    **dict.fromkeys(["sims", "methods", "patterns", "skipped", "runs"], []),
+    **{"seeds": 1, "ticks": 1500, "baseline_factor": 20, "oracles": {"lite/SL": math.nan}},
+}
+
+
 def listing(folder: Path) -> list:
     """Every path under `folder` with its kind, size, modification time and content."""
     out = []
     for p in sorted(folder.rglob("*")):
-        st = p.stat()
+        st = p.lstat()  # (a symbolic link as itself)
         data = p.read_bytes() if p.is_file() else None
         out.append((str(p.relative_to(folder)), p.is_dir(), st.st_size, st.st_mtime_ns, data))
     return out
@@ -89,6 +102,11 @@ CASES = [
     ("walk-gif-empty", ["walk", "--gif", " "], ["--gif", "' '"]),
     ("walk-gif-not-gif-name", ["walk", "--gif", "{tmp}/w.png"], ["w.png", ".gif"]),
     ("walk-gif-onto-a-non-gif", ["walk", "--gif", "{tmp}/notes.gif"], ["notes.gif", "not a GIF"]),
+    (
+        "walk-gif-link-to-missing-folder",
+        ["walk", "--gif", "{tmp}/dangling.gif"],
+        ["dangling.gif", "symbolic link to a missing folder"],
+    ),
     # reproduce
     ("reproduce-seed-negative", ["reproduce", "--seed", "-1"], ["--seed", "-1"]),
     ("reproduce-seed-too-big", ["reproduce", "--seed", "99999999999"], ["99999999999"]),
@@ -108,6 +126,16 @@ CASES = [
     ("reproduce-out-holds-a-folder", ["reproduce", "--out", "{tmp}/res"], ["summary.json"]),
     ("reproduce-out-unwritable-folder", ["reproduce", "--out", "/proc/self"], ["/proc/self"]),
     ("reproduce-out-unwritable", ["reproduce", "--out", "/proc/multiped"], ["/proc/multiped"]),
+    (
+        "reproduce-out-dangling-link",
+        ["reproduce", "--out", "{tmp}/dangling"],
+        ["dangling", "symbolic link to a missing folder", "nowhere"],
+    ),
+    (
+        "reproduce-out-under-dangling-link",
+        ["reproduce", "--out", "{tmp}/dangling/sub"],
+        ["dangling/sub", "symbolic link to a missing folder"],
+    ),
     # adapt
     ("adapt-at-negative", ["adapt", "--at", "-1"], ["--at", "-1", "0..2999"]),
     ("adapt-at-end-of-run", ["adapt", "--at", "3000"], ["--at", "3000", "0..2999"]),
@@ -120,6 +148,9 @@ CASES = [
     ("adapt-fault-module", ["adapt", "--fault", "reverse:9"], ["'reverse:9'", "1..6"]),
     ("adapt-fault-twice", ["adapt", "--fault", "reverse:4,reverse:4"], ["'reverse:4'"]),
     ("adapt-fault-level", ["adapt", "--fault", "stuck:3:7"], ["'stuck:3:7'"]),
+    ("adapt-fault-trailing-comma", ["adapt", "--fault", "reverse:4,"], ["'reverse:4,'", "empty"]),
+    ("adapt-fault-leading-comma", ["adapt", "--fault", ",reverse:4"], ["',reverse:4'", "empty"]),
+    ("adapt-fault-friction-huge", ["adapt", "--fault", "friction:1e308"], ["1e+308", "100"]),
     ("adapt-unknown-variant", ["adapt", "--variant", "x"], ["'x'"]),
     ("adapt-out-a-file", ["adapt", "--out", "{tmp}/afile"], ["afile", "not a folder"]),
     ("adapt-out-under-a-file", ["adapt", "--out", "{tmp}/afile/sub"], ["afile/sub"]),
@@ -157,6 +188,7 @@ CASES = [
     ("bench-out-under-a-file", ["benchmark", "--out", "{tmp}/afile/b"], ["afile/b"]),
     ("bench-out-unwritable", ["benchmark", "--out", "/proc/multiped"], ["/proc/multiped"]),
     ("bench-merge-not-a-result", ["benchmark", "--merge", "--out", "{tmp}/old"], ["old"]),
+    ("bench-merge-nan", ["benchmark", "--merge", "--out", "{tmp}/nan"], ["nan", "NaN"]),
 ]
 
 
@@ -171,6 +203,25 @@ def test_bad_input_is_one_line_with_status_2_and_writes_nothing(place, capsys, a
     for w in words:
         assert w.replace("{tmp}", str(place)) in err
     assert listing(place) == before
+
+
+LONG_CASES = [
+    # (id, argv, the start of the value as shown)
+    ("pattern", ["walk", "--pattern", "S" * 100_000], "'" + "S" * 60 + "…'"),
+    ("bad-pattern", ["walk", "--pattern", "SX" * 50_000], "'" + "SX" * 30 + "…'"),
+    ("pattern-item", ["benchmark", "--patterns", "SL," + "SX" * 50_000], "'" + "SX" * 30 + "…'"),
+    ("spaced-list", ["benchmark", "--methods", "walk, " * 20_000], "'" + "walk, " * 10 + "…'"),
+    ("number", ["walk", "--cycles", "9" * 5000], "'" + "9" * 60 + "…'"),
+    ("fault", ["adapt", "--fault", "reverse:" + "4" * 5000], "'reverse:" + "4" * 52 + "…'"),
+]
+
+
+@pytest.mark.parametrize("argv, shown", [c[1:] for c in LONG_CASES], ids=[c[0] for c in LONG_CASES])
+def test_a_long_value_is_shortened_in_the_message(place, capsys, argv, shown):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and len(err) < 400, err[:400]
+    assert shown in err
 
 
 def test_an_out_folder_the_cli_created_is_removed_when_it_is_not_writable(place, monkeypatch):
@@ -210,7 +261,43 @@ def test_valid_reproduce_creates_out_and_passes_the_arguments(place, monkeypatch
     assert got["args"] == ("lite", "SLSLSL", 20, MAX_SEED)
     assert got["kwargs"]["out"] == Path("new/out")
     assert sorted(p.name for p in (place / "new" / "out").iterdir()) == ["summary.json"]
-    assert "60% of the oracle" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "60% of the oracle" in out
+    assert "85% of the oracle not reached" in out and "specific: none" in out
+
+
+def test_reproduce_and_adapt_print_rule_counts_as_text(place, monkeypatch, capsys):
+    specific = {"type": {"S": 2}, "module": {"4": 1}}
+    summary = {
+        "oracle_bl_per_s": 0.15,
+        "final_bl_per_s": 0.09,
+        "fraction_of_oracle": 0.6,
+        "ticks_to_85pct": 350,
+        "rules_general": 3,
+        "rules_specific": specific,
+        "controller_ms_per_tick": 0.1,
+    }
+    monkeypatch.setattr("multiped_lite.experiment.reproduce", lambda *a, **k: summary)
+    assert main(["reproduce", "--ticks", "20", "--out", "r"]) == 0
+    out = capsys.readouterr().out
+    assert "85% of the oracle from tick 350" in out
+    assert "specific: 2 for type S, 1 for module 4;" in out and "{" not in out
+    adapted = {
+        "oracle_healthy_bl_per_s": 0.15,
+        "oracle_faulty_bl_per_s": 0.1,
+        "fraction_before": 0.9,
+        "fraction_just_after": 0.2,
+        "fraction_after": None,
+        "recovery_ticks": None,
+        "specific_rules_for_fault_module": 1,
+        "specific_rules_elsewhere": 0,
+        "rules_after_fault": {"general": 0, "type": {}, "module": {"4": 1}},
+        "kept_apart": [],
+    }
+    monkeypatch.setattr("multiped_lite.adapt.adapt", lambda *a, **k: adapted)
+    assert main(["adapt", "--ticks", "20", "--at", "10", "--out", "a"]) == 0
+    out = capsys.readouterr().out
+    assert "all: 1 for module 4" in out and "{" not in out
 
 
 def test_valid_benchmark_passes_lists(place, monkeypatch, capsys):

@@ -1,6 +1,7 @@
 """Checkpoints: resume is bitwise the uninterrupted run; broken files give clear errors."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -52,8 +53,60 @@ def test_a_resumed_run_keeps_writing_checkpoints(runs, tmp_path):
     _same(resume(path, checkpoint_path=again, checkpoint_every=5), whole)
     assert read_checkpoint(again)[0]["tick"] == 125
     _same(resume(again), whole)  # and that one resumes bitwise too
-    with pytest.raises(CheckpointError, match="interval"):
-        resume(path, checkpoint_every=0)
+
+
+# bad arguments of resume: refused before the replay (the file is good)
+RESUME_ARGS = [
+    (dict(checkpoint_every=0), ValueError, "checkpoint_every=0 must be an integer >= 1"),
+    (dict(checkpoint_every="5"), TypeError, "checkpoint_every='5' must be an integer"),
+    (dict(checkpoint_every=2.5), TypeError, "checkpoint_every=2.5"),
+    (
+        dict(checkpoint_path="{tmp}/no/c.npz", checkpoint_every=5),
+        ValueError,
+        "checkpoint_path='.*/no/c.npz': folder '.*/no' does not exist",
+    ),
+    (dict(checkpoint_path="{tmp}", checkpoint_every=5), ValueError, "is a folder"),
+    (dict(checkpoint_path="{tmp}/no/c.npz"), ValueError, "does not exist"),  # the file's interval
+]
+
+
+@pytest.mark.parametrize("kwargs, error, words", RESUME_ARGS)
+def test_bad_resume_arguments_are_refused_before_the_replay(
+    runs, tmp_path, monkeypatch, kwargs, error, words
+):
+    def no_replay(*args, **kw):
+        raise AssertionError("the replay started before the arguments were checked")
+
+    monkeypatch.setattr("multiped_lite.env.make_env", no_replay)
+    kwargs = {
+        k: v.replace("{tmp}", str(tmp_path)) if isinstance(v, str) else v for k, v in kwargs.items()
+    }
+    with pytest.raises(error, match=words) as e:
+        resume(runs[1], **kwargs)
+    assert not isinstance(e.value, CheckpointError), "the file is not to blame"
+    assert list(tmp_path.iterdir()) == []
+
+
+# a history edited in the file: the replay finds the tick where it differs
+EDITED_HISTORY = [
+    ("obs", 5, lambda a: (a + 1) % 3, "different input at tick 6"),
+    ("forward_m", 7, lambda a: a + 1e-9, "differently at tick 8 .forward_m"),
+    ("progress_m", 0, lambda a: a + 1.0, "differently at tick 1 .progress_m"),
+    ("progress_m", 50, lambda a: a + 1e-12, "differently at tick 51 .progress_m"),
+]
+
+
+@pytest.mark.parametrize("name, tick, change, words", EDITED_HISTORY)
+def test_an_edited_history_is_found_by_the_replay(runs, tmp_path, name, tick, change, words):
+    header, arrays = read_checkpoint(runs[1])
+    forged = dict(arrays)
+    forged[name] = arrays[name].copy()
+    forged[name][tick] = change(forged[name][tick])
+    bad = tmp_path / "forged.npz"
+    np.savez(bad, header=np.array(json.dumps(header)), **forged)
+    with pytest.raises(CheckpointError, match="does not reproduce") as e:
+        resume(bad, checkpoint_path=tmp_path / "next.npz")
+    assert re.search(words, str(e.value)), str(e.value)
 
 
 def test_broken_checkpoints(runs, tmp_path):

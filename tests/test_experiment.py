@@ -50,6 +50,14 @@ def test_reproduce_writes_every_artefact(tmp_path):
     assert [t for t, _ in saved["greedy_curve"]] == [50, 100, 150]
 
 
+def test_reproduce_without_animation_removes_an_earlier_runs_gif(tmp_path):
+    (tmp_path / "walk.gif").write_bytes(b"GIF89a of an earlier run")
+    (tmp_path / "notes.txt").write_text("mine")
+    reproduce("lite", "SL", 30, 0, out=tmp_path, animate=False, oracle_settings={"max_period": 2})
+    assert not (tmp_path / "walk.gif").exists(), "no stale animation beside this run's files"
+    assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "gait.png").exists()
+
+
 def test_rule_table_and_counts():
     spec = RobotSpec(pattern="SLSL")
     net = make_network(spec, "kit", 0)

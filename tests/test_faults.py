@@ -80,6 +80,8 @@ def test_values_are_normalized():
         ("friction:inf", "not a finite number"),
         ("friction:NaN", "not a finite number"),
         ("friction:3:0.5", "form friction:FACTOR"),
+        ("friction:1e308", r"factor 1e\+308 must be positive and at most 100"),
+        ("friction:100.5", "factor 100.5 must be positive and at most 100"),
     ],
 )
 def test_parse_errors(text, match):

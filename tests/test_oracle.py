@@ -1,6 +1,7 @@
 """The oracle: best speed in the policy class, checked against brute force on a tiny robot."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -70,3 +71,71 @@ def test_faulty_oracle_refines_the_healthy_gait_mirrored(tmp_path, monkeypatch):
     v = evaluate(env, TablePolicy.from_gait(mirrored, spec.n_levels)).bl_per_s
     assert v == pytest.approx(healthy.bl_per_s, rel=1e-6)
     assert evaluate(env, faulty.policy(spec.n_levels)).bl_per_s == pytest.approx(faulty.bl_per_s)
+
+
+def _edit(key, value):
+    return lambda d: d.__setitem__(key, value)
+
+
+# hand-edited cache files: each is refused with a warning naming the file, then searched again
+CACHE_EDITS = [
+    ("speed-huge", _edit("bl_per_s", 1e9), "bl_per_s=1000000000.0 must be a finite speed"),
+    ("speed-negative", _edit("bl_per_s", -0.5), "bl_per_s=-0.5"),
+    ("level-high", lambda d: d["gait"][0].__setitem__(0, 9), "level 9; the robot has levels 0..1"),
+    ("level-negative", lambda d: d["gait"][0].__setitem__(1, -1), "level -1"),
+    ("level-bool", lambda d: d["gait"][0].__setitem__(1, True), "level True"),
+    ("columns", lambda d: d.__setitem__("gait", [r[:1] for r in d["gait"]]), "rows of 2 levels"),
+    ("rows-too-many", lambda d: d.__setitem__("gait", d["gait"] * 5), "1..2 rows"),
+    ("pattern", _edit("pattern", "SLSL"), "pattern='SLSL', but the request is for 'SL'"),
+    ("sim", _edit("sim", "bullet"), "sim='bullet', but the request is for 'lite'"),
+    ("settings", lambda d: d["settings"].__setitem__("max_period", 4), "settings="),
+    ("settings-faults", lambda d: d["settings"].__setitem__("faults", ["reverse:2"]), "settings="),
+    ("evaluations", _edit("evaluations", -3), "evaluations=-3"),
+    ("candidates-text", _edit("candidates", "x"), "candidates must be a list"),
+    ("candidate-keys", lambda d: d["candidates"][0].pop("gait"), r"candidates\[0\]="),
+    ("candidate-level", lambda d: d["candidates"][0]["gait"][0].__setitem__(0, 7), "level 7"),
+    ("candidate-speed", lambda d: d["candidates"][0].__setitem__("bl_per_s", 1e300), "1e\\+300"),
+]
+
+
+@pytest.fixture(scope="module")
+def tiny_cache(tmp_path_factory):
+    """A good cached result of a tiny robot (2 modules, 2 levels, period <= 2) on lite."""
+    root = tmp_path_factory.mktemp("cache")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("XDG_CACHE_HOME", str(root))
+    spec = RobotSpec(pattern="SL", n_levels=2)
+    good = oracle("lite", spec, max_period=2)
+    (path,) = (root / "multiped-lite").glob("oracle-lite-*.json")
+    mp.undo()
+    return root, spec, good, path.name, path.read_text()
+
+
+@pytest.mark.parametrize(
+    "edit, words", [c[1:] for c in CACHE_EDITS], ids=[c[0] for c in CACHE_EDITS]
+)
+def test_an_edited_cache_file_is_searched_again(tiny_cache, tmp_path, monkeypatch, edit, words):
+    root, spec, good, name, text = tiny_cache
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    path = tmp_path / "multiped-lite" / name
+    path.parent.mkdir()
+    doc = json.loads(text)
+    edit(doc)
+    path.write_text(json.dumps(doc))
+    with pytest.warns(UserWarning, match="broken oracle cache file") as w:
+        again = oracle("lite", spec, max_period=2)
+    message = str(w[0].message)
+    assert str(path) in message and re.search(words, message), message
+    assert again.to_dict() == good.to_dict(), "searched again"
+    assert json.loads(path.read_text()) == json.loads(text), "and cached again"
+
+
+def test_a_good_cache_file_is_read_without_a_search(tiny_cache, tmp_path, monkeypatch):
+    root, spec, good, name, text = tiny_cache
+    monkeypatch.setenv("XDG_CACHE_HOME", str(root))
+
+    def no_search(*args, **kwargs):
+        raise AssertionError("searched although the cache holds the result")
+
+    monkeypatch.setattr("multiped_lite.baselines.oracle.search", no_search)
+    assert oracle("lite", spec, max_period=2).to_dict() == good.to_dict()

@@ -66,6 +66,14 @@ def test_round_trip_dict():
         ({"l_angle_forward_rad": 2.0}, "l_angle_forward_rad"),
         ({"l_shank_length_m": 0.01}, "l_shank_length_m"),
         ({"module_gap_m": -0.01}, "module_gap_m"),
+        ({"module_length_m": 1e9}, r"module_length_m=1000000000.0 must be in 0.001..10 m"),
+        ({"module_gap_m": 20.0}, "module_gap_m=20.0 must be in 0..10 m"),
+        ({"s_limb_radius_m": 1e-6}, "s_limb_radius_m=1e-06"),
+        ({"limb_mass_kg": 1e6}, "limb_mass_kg=1000000.0 must be in 0.0001..100 kg"),
+        ({"tick_s": 3600.0}, "tick_s=3600.0 must be in 0.001..10 s"),
+        ({"motor_torque_nm": 1e9}, "motor_torque_nm=1000000000.0"),
+        ({"motor_speed_rad_s": 1e12}, "motor_speed_rad_s=1000000000000.0"),
+        ({"foot_friction": 1e6}, "foot_friction=1000000.0"),
     ],
 )
 def test_bad_spec_names_the_field(kwargs, field):

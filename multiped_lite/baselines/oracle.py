@@ -43,6 +43,10 @@ from multiped_lite.robot import RobotSpec
 
 CACHE_VERSION = 3
 CANDIDATES = 10  # best gaits kept from the typed stage (they seed the 3D search)
+MAX_BL_PER_S = 1000.0
+"""No gait of the kit's robots comes near a thousand body lengths a second: a cached speed
+beyond it is not a result."""
+BULLET_METHOD = "lite candidates, refined in 3D"
 
 
 def module1_cycles(n_levels: int, max_period: int) -> list[tuple[int, ...]]:
@@ -297,7 +301,7 @@ def oracle(
     path = _cache_path(sim, spec, defaults, fault_strs)
     if cache and path.exists():
         try:
-            return _cached(path)
+            return _cached(path, sim, spec, _stored_settings(sim, defaults, fault_strs))
         except (OSError, ValueError, TypeError) as e:
             warnings.warn(f"ignoring a broken oracle cache file {path}: {e}", stacklevel=2)
     if sim == "bullet":
@@ -314,13 +318,7 @@ def oracle(
         finally:
             env.close()
         result = OracleResult(
-            "bullet",
-            spec.pattern,
-            v,
-            g.tolist(),
-            int(g.shape[0]),
-            evals,
-            {**defaults, "method": "lite candidates, refined in 3D"},
+            "bullet", spec.pattern, v, g.tolist(), int(g.shape[0]), evals, {**defaults}
         )
     else:
         env = make_env(sim, spec=spec, faults=fault_strs)
@@ -329,8 +327,7 @@ def oracle(
             result = search(env, **defaults, extra_starts=extra)
         finally:
             env.close()
-    if fault_strs:
-        result.settings["faults"] = fault_strs
+    result.settings = _stored_settings(sim, result.settings, fault_strs)
     if cache:
         text = json.dumps(result.to_dict(), indent=1, allow_nan=False)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -341,18 +338,72 @@ def oracle(
     return result
 
 
-def _cached(path: Path) -> OracleResult:
-    """A cached result (ValueError / TypeError if the file is not one)."""
+def _stored_settings(sim: str, settings: dict, faults: list[str]) -> dict:
+    """The ``settings`` a result of (sim, settings, faults) carries."""
+    out = dict(settings)
+    if sim == "bullet":
+        out["method"] = BULLET_METHOD
+    if faults:
+        out["faults"] = list(faults)
+    return out
+
+
+def _cached(path: Path, sim: str, spec: RobotSpec, settings: dict) -> OracleResult:
+    """The result cached in `path` for (sim, spec, settings), checked whole: the request it
+    answers, gaits of the robot's shape and levels, finite speeds (ValueError / TypeError
+    naming the first field that is wrong)."""
     doc = parse_json(path.read_text(encoding="utf-8"), f"{path}")
     if not isinstance(doc, dict):
         raise TypeError(f"expected a JSON object, found {type(doc).__name__}")
     res = OracleResult(**doc)
-    gait = np.asarray(res.gait)
-    if (
-        not isinstance(res.bl_per_s, float)
-        or gait.ndim != 2
-        or gait.dtype.kind != "i"
-        or gait.shape[0] != res.period
-    ):
-        raise ValueError(f"bl_per_s={res.bl_per_s!r}, gait of shape {gait.shape}: not a result")
+    for name, want in (("sim", sim), ("pattern", spec.pattern)):
+        if getattr(res, name) != want:
+            raise ValueError(f"{name}={getattr(res, name)!r}, but the request is for {want!r}")
+    want = json.loads(json.dumps(settings))  # as stored
+    if res.settings != want:
+        raise ValueError(f"settings={res.settings!r}, but the request is for {want!r}")
+    lowest = 0.0 if sim == "lite" else -MAX_BL_PER_S  # lite: standing still is exactly 0
+    _check_speed(res.bl_per_s, "bl_per_s", lowest)
+    period = _check_gait(res.gait, "gait", spec, settings["max_period"])
+    if isinstance(res.period, bool) or res.period != period:
+        raise ValueError(f"period={res.period!r}, but the gait has {period} rows")
+    if isinstance(res.evaluations, bool) or not isinstance(res.evaluations, int):
+        raise TypeError(f"evaluations={res.evaluations!r} must be an integer")
+    if res.evaluations < 0:
+        raise ValueError(f"evaluations={res.evaluations!r} must be >= 0")
+    if not isinstance(res.candidates, list) or len(res.candidates) > CANDIDATES:
+        raise ValueError(f"candidates must be a list of at most {CANDIDATES} gaits")
+    for k, c in enumerate(res.candidates):
+        if not isinstance(c, dict) or set(c) != {"bl_per_s", "gait"}:
+            raise ValueError(f"candidates[{k}]={c!r} must be {{'bl_per_s': ..., 'gait': ...}}")
+        _check_speed(c["bl_per_s"], f"candidates[{k}].bl_per_s", -MAX_BL_PER_S)
+        _check_gait(c["gait"], f"candidates[{k}].gait", spec, settings["max_period"])
     return res
+
+
+def _check_speed(v, name: str, lowest: float) -> None:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise TypeError(f"{name}={v!r} must be a number (BL/s)")
+    if not lowest <= v <= MAX_BL_PER_S:  # also NaN
+        raise ValueError(f"{name}={v!r} must be a finite speed in {lowest:g}..{MAX_BL_PER_S:g}")
+
+
+def _check_gait(gait, name: str, spec: RobotSpec, max_period: int) -> int:
+    """The period of `gait`: 1..max_period rows of one level per module, or an error."""
+    rows = gait if isinstance(gait, list) else None
+    if (
+        not rows
+        or len(rows) > max_period
+        or not all(isinstance(r, list) and len(r) == spec.n_modules for r in rows)
+    ):
+        raise ValueError(
+            f"{name} must be 1..{max_period} rows of {spec.n_modules} levels (one per module "
+            f"of {spec.pattern!r}), got {str(gait)[:80]}"
+        )
+    for r in rows:
+        for v in r:
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < spec.n_levels:
+                raise ValueError(
+                    f"{name} holds the level {v!r}; the robot has levels 0..{spec.n_levels - 1}"
+                )
+    return len(rows)

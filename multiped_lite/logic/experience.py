@@ -9,17 +9,17 @@ statistics. Records without reward are never used for statistics.
 
 from __future__ import annotations
 
-import numbers
 import os
 from typing import Any
 
 import numpy as np
 
-from multiped_lite.limits import MAX_RECORDS, check_int
+from multiped_lite.limits import MAX_RECORDS, check_int, check_real
+from multiped_lite.robot import MODULE_TYPES
 
 from .formats import MAX_CODES, FormatError, read_npz, write_npz
 
-__all__ = ["Experience"]
+__all__ = ["Experience", "check_span"]
 
 _KIND = "multiped-lite.experience"
 _VERSION = 1
@@ -29,9 +29,55 @@ _INT64_MAX = int(np.iinfo(np.int64).max)
 
 def _check_robot(pattern, n_levels) -> tuple[str | None, int | None]:
     """The robot identity (pattern, n_levels) of an experience, None where unknown."""
-    if pattern is not None and (not isinstance(pattern, str) or not 0 < len(pattern) <= MAX_CODES):
-        raise ValueError(f"pattern={pattern!r} must be a non-empty string of module types")
+    if pattern is not None and (
+        not isinstance(pattern, str)
+        or not 0 < len(pattern) <= MAX_CODES
+        or not set(pattern) <= set(MODULE_TYPES)
+    ):
+        raise ValueError(
+            f"pattern={pattern!r} must be a non-empty string of the module types "
+            f"{'/'.join(MODULE_TYPES)} (at most {MAX_CODES})"
+        )
     return pattern, check_int(n_levels, "n_levels", 2, MAX_CODES, none_ok=True)
+
+
+def check_span(first_tick, last_tick) -> tuple[int, int]:
+    """The ticks ``first_tick..last_tick`` of a cycle as ints, or an error naming them."""
+    first = check_int(first_tick, "first_tick", 0, _INT64_MAX)
+    last = check_int(last_tick, "last_tick", 0, _INT64_MAX)
+    if last < first:
+        raise ValueError(f"last_tick={last} < first_tick={first}")
+    return first, last
+
+
+def _outside(a: np.ndarray, hi: int) -> int | None:
+    """A value of `a` outside 0..hi-1 (None: all inside), from one min and one max (of a
+    list for a row of one tick: numpy's reductions cost microseconds each)."""
+    if not a.size:
+        return None
+    if a.size <= 64:
+        row = a.ravel().tolist()
+        lo, top = min(row), max(row)
+    else:
+        lo, top = a.min(), a.max()
+    return int(lo) if lo < 0 else int(top) if top >= hi else None
+
+
+def _show(a: np.ndarray) -> str:
+    return str(a.tolist()) if a.size <= 12 else f"(an array of shape {a.shape})"
+
+
+def _codes(values, name: str, hi: int | None, at: str = "") -> np.ndarray:
+    """`values` as an integer array in 0..hi-1 (None: what int16 stores), or a TypeError /
+    ValueError naming them (`at`: where, e.g. " at tick 3")."""
+    a = np.asarray(values)
+    top = MAX_CODES if hi is None else hi
+    if a.size and a.dtype.kind not in "iu":
+        raise TypeError(f"{name}={_show(a)}{at} must be integers, got dtype {a.dtype}")
+    v = _outside(a, top)
+    if v is not None:
+        raise ValueError(f"{name}={_show(a)}{at}: value {v} outside 0..{top - 1}")
+    return a
 
 
 class Experience:
@@ -154,24 +200,31 @@ class Experience:
     def append(self, tick, neuron, inputs, output) -> None:
         """Append records column-wise (arrays of equal length, or scalars for one record).
 
-        Ticks must not decrease (records are kept in tick order).
+        Ticks must not decrease (records are kept in tick order); neurons, output levels
+        and inputs must be integers in range (of the pattern and levels, where known).
         """
-        tick = np.atleast_1d(np.asarray(tick, np.int64))
-        neuron = np.atleast_1d(np.asarray(neuron))
-        output = np.atleast_1d(np.asarray(output))
-        inputs = np.asarray(inputs)
+        tick = np.atleast_1d(_codes(tick, "tick", _INT64_MAX + 1)).astype(np.int64)
+        neuron = np.atleast_1d(_codes(neuron, "neuron", self._n_neurons))
+        output = np.atleast_1d(_codes(output, "output", self.n_levels))
+        inputs = _codes(inputs, "inputs", None)
+        if inputs.ndim == 0 or inputs.ndim > 2:
+            raise ValueError(f"inputs={_show(inputs)} must be one or more rows of inputs")
         if inputs.ndim == 1:
             inputs = inputs.reshape(1, -1) if len(tick) == 1 else inputs.reshape(-1, 1)
-        n = max(len(tick), len(neuron), len(output), len(inputs))
+        lengths = {"tick": len(tick), "neuron": len(neuron), "output": len(output)}
+        lengths["inputs"] = len(inputs)
+        n = max(lengths.values())
+        if not set(lengths.values()) <= {1, n}:
+            raise ValueError(f"columns of different lengths {lengths}: give one length (or 1)")
         tick, neuron, output = (np.broadcast_to(a, (n,)) for a in (tick, neuron, output))
         inputs = np.broadcast_to(inputs, (n, inputs.shape[1]))
         if inputs.shape[1] != self.n_inputs:
             raise ValueError(f"expected {self.n_inputs} inputs per record, got {inputs.shape[1]}")
         if n == 0:
             return
-        last = self.last_tick
-        if np.any(np.diff(tick) < 0) or (last is not None and tick[0] < last):
+        if np.any(np.diff(tick) < 0):
             raise ValueError("ticks must be non-decreasing (records are kept in tick order)")
+        self.check_tick(tick[0])
         self._reserve(n)
         s = slice(self._stop, self._stop + n)
         self._tick[s] = tick
@@ -187,20 +240,28 @@ class Experience:
             self.n_dropped += drop
 
     def record(self, tick: int, inputs, outputs) -> None:
-        """Append one tick: one record per neuron (0..n-1) with shared or per-neuron inputs."""
-        outputs = np.asarray(outputs)
-        n = outputs.shape[0]
+        """Append one tick: one record per neuron (0..n-1) with shared or per-neuron inputs.
+
+        The output levels and inputs must be integers in range, `tick` an integer >= 0 not
+        before the last one: else a TypeError / ValueError naming the value.
+        """
+        tick = self.check_tick(tick)
+        at = f" at tick {tick}"
+        outputs = _codes(outputs, "outputs", self.n_levels, at)
+        n = outputs.shape[0] if outputs.ndim == 1 else 0
         if self.pattern is not None and n != len(self.pattern):
             raise ValueError(
-                f"{n} outputs at tick {tick}: this experience is of the {len(self.pattern)} "
+                f"{n} outputs{at}: this experience is of the {len(self.pattern)} "
                 f"modules of pattern {self.pattern!r}"
             )
-        inputs = np.asarray(inputs)
-        if inputs.shape[-1] != self.n_inputs:
-            raise ValueError(f"expected {self.n_inputs} inputs per record, got {inputs.shape[-1]}")
-        last = self.last_tick
-        if last is not None and tick < last:
-            raise ValueError("ticks must be non-decreasing (records are kept in tick order)")
+        if not 0 < n <= MAX_CODES:
+            raise ValueError(f"outputs={_show(outputs)}{at} must be one level per neuron")
+        inputs = _codes(inputs, "inputs", None, at)
+        if inputs.ndim not in (1, 2) or inputs.shape[-1] != self.n_inputs:
+            got = inputs.shape[-1] if inputs.ndim else 0
+            raise ValueError(f"expected {self.n_inputs} inputs per record{at}, got {got}")
+        if inputs.ndim == 2 and inputs.shape[0] != n:
+            raise ValueError(f"{inputs.shape[0]} rows of inputs{at} for {n} outputs")
         self._reserve(n)
         s = slice(self._stop, self._stop + n)
         self._tick[s] = tick
@@ -215,6 +276,22 @@ class Experience:
             self._start += drop
             self.n_dropped += drop
 
+    def check_tick(self, tick) -> int:
+        """`tick` as an int if records of it may be appended now (an integer >= 0, not
+        before the last recorded tick), else a TypeError / ValueError naming it."""
+        tick = check_int(tick, "tick", 0, _INT64_MAX)
+        last = self.last_tick
+        if last is not None and tick < last:
+            raise ValueError(
+                f"tick={tick} is before the last recorded tick {last}: ticks must be "
+                "non-decreasing (records are kept in tick order)"
+            )
+        return tick
+
+    @property
+    def _n_neurons(self) -> int | None:
+        return None if self.pattern is None else len(self.pattern)
+
     def assign_reward(self, first_tick: int, last_tick: int, r: float, only=None) -> int:
         """Give reward ``r`` to the unrewarded records of ticks ``first_tick..last_tick``.
 
@@ -223,16 +300,8 @@ class Experience:
         the others are marked as no evidence (cycle -2) and never get a reward. Returns how
         many records got the reward (0 if none were found, e.g. dropped by the window).
         """
-        if last_tick < first_tick:
-            raise ValueError(f"last_tick={last_tick} < first_tick={first_tick}")
-        value = r[()] if isinstance(r, np.ndarray) and r.shape == () else r
-        if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-            raise TypeError(f"reward r={r!r} of ticks {first_tick}..{last_tick} must be a number")
-        if not np.isfinite(value):
-            raise ValueError(
-                f"reward r={r!r} of the cycle of ticks {first_tick}..{last_tick} must be a "
-                "finite number"
-            )
+        first_tick, last_tick = check_span(first_tick, last_tick)
+        check_real(r, "reward r", of=f" of the cycle of ticks {first_tick}..{last_tick}")
         t = self.tick
         lo = int(np.searchsorted(t, first_tick, "left"))
         hi = int(np.searchsorted(t, last_tick, "right"))
@@ -337,10 +406,15 @@ class Experience:
         return header, {k: np.ascontiguousarray(v) for k, v in self.columns().items()}
 
     @classmethod
-    def from_state(cls, header: dict[str, Any], arrays: dict[str, np.ndarray], source="state"):
-        """Inverse of :meth:`state`; :class:`FormatError` if inconsistent."""
+    def from_state(
+        cls, header: dict[str, Any], arrays: dict[str, np.ndarray], source="state", fits=None
+    ):
+        """Inverse of :meth:`state`; :class:`FormatError` if inconsistent. With `fits` (a
+        network's (pattern, n_levels)), records of another robot are refused first."""
         shapes = {k: (np.shape(a), getattr(a, "dtype", None)) for k, a in arrays.items()}
         h = _check_header(header, shapes, source)
+        if fits is not None:
+            _check_fits((h["pattern"], h["n_levels"]), *fits)
         _check_columns(h, arrays, source)
         n = h["n_records"]
         exp = cls(
@@ -355,16 +429,16 @@ class Experience:
 
     def check_fits(self, pattern: str, n_levels: int, what: str = "network") -> None:
         """Refuse to feed these records to a `what` of another robot (pattern, n_levels)."""
-        mine = (self.pattern or pattern, self.n_levels or n_levels)
-        if mine != (pattern, n_levels):
-            raise ValueError(
-                f"this experience is of robot {mine[0]!r} with {mine[1]} levels; it does not "
-                f"fit a {what} of robot {pattern!r} with {n_levels} levels"
-            )
+        _check_fits((self.pattern, self.n_levels), pattern, n_levels, what)
 
     def save(self, path: str | os.PathLike) -> None:
-        """Save to a versioned ``.npz`` (no pickle) with a JSON header."""
+        """Save to a versioned ``.npz`` (no pickle) with a JSON header; records that
+        :meth:`load` would refuse (e.g. a tick of fewer modules than the pattern's after
+        :meth:`forget`) are a ValueError and nothing is written."""
         header, arrays = self.state()
+        bad = _columns_problem(header, arrays)
+        if bad is not None:
+            raise ValueError(f"{path}: cannot save this experience: {bad}")
         write_npz(path, _KIND, _VERSION, header, arrays)
 
     @classmethod
@@ -375,6 +449,17 @@ class Experience:
             path, _KIND, _VERSION, _COLUMNS, lambda h, shapes: _check_header(h, shapes, source)
         )
         return cls.from_state(head, arrays, source=source)
+
+
+def _check_fits(robot: tuple, pattern: str, n_levels: int, what: str = "network") -> None:
+    """Refuse the records of `robot` (pattern, n_levels; None: unknown) for a `what` of
+    another robot."""
+    mine = (robot[0] or pattern, robot[1] or n_levels)
+    if mine != (pattern, n_levels):
+        raise ValueError(
+            f"this experience is of robot {mine[0]!r} with {mine[1]} levels; it does not "
+            f"fit a {what} of robot {pattern!r} with {n_levels} levels"
+        )
 
 
 def _check_header(header: Any, shapes: dict, source: str) -> dict[str, Any]:
@@ -420,26 +505,43 @@ def _check_header(header: Any, shapes: dict, source: str) -> dict[str, Any]:
 
 
 def _check_columns(h: dict[str, Any], arrays: dict[str, np.ndarray], source: str) -> None:
-    """The records' values: ticks in order, neurons, levels and inputs in range, cycle ids
-    below next_cycle, rewards finite where rewarded."""
+    """:func:`_columns_problem` as a :class:`FormatError`."""
+    bad = _columns_problem(h, arrays)
+    if bad is not None:
+        raise FormatError(f"{source}: corrupt experience, {bad}")
+
+
+def _columns_problem(h: dict[str, Any], arrays: dict[str, np.ndarray]) -> str | None:
+    """What is wrong with the records' values (None: nothing): ticks >= 0 and in order,
+    neurons, levels and inputs in range, one record per module at the fullest tick (where
+    the pattern is known), cycle ids below next_cycle, rewards finite where rewarded."""
     tick, cycle, reward = arrays["tick"], arrays["cycle"], arrays["reward"]
     bad = None
     if len(tick) and np.any(np.diff(tick) < 0):
         bad = "ticks out of order"
+    pattern = h["pattern"]
     for k, hi in (
-        ("neuron", None if h["pattern"] is None else len(h["pattern"])),
-        ("output", h["n_levels"]),
-        ("inputs", None),
+        ("tick", _INT64_MAX + 1),
+        ("neuron", MAX_CODES if pattern is None else len(pattern)),
+        ("output", h["n_levels"] or MAX_CODES),
+        ("inputs", MAX_CODES),
     ):
-        a = arrays[k]
-        if bad is None and a.size and (a.min() < 0 or (hi is not None and a.max() >= hi)):
-            v = int(a.min()) if a.min() < 0 else int(a.max())
-            bad = f"{k} value {v} outside 0..{'' if hi is None else hi - 1}"
+        v = None if bad is not None else _outside(arrays[k], hi)
+        if v is not None:
+            bad = f"{k} value {v} outside 0..{hi - 1}"
+    if bad is None and pattern is not None and len(tick):
+        starts = np.flatnonzero(np.r_[True, tick[1:] != tick[:-1]])
+        fullest = int(np.diff(np.r_[starts, len(tick)]).max())
+        want = min(len(pattern), h["window"] or len(pattern))
+        if fullest != want:
+            bad = (
+                f"its fullest tick holds {fullest} records, not one per module of pattern "
+                f"{pattern!r} ({want})"
+            )
     if bad is None and len(cycle) and (cycle.min() < -2 or cycle.max() >= h["next_cycle"]):
         bad = f"cycle ids {int(cycle.min())}..{int(cycle.max())} outside -2..next_cycle-1"
     rewarded = cycle >= 0
     if bad is None and not np.all(np.isfinite(reward[rewarded])):
         k = int(np.flatnonzero(rewarded & ~np.isfinite(reward))[0])
         bad = f"reward={reward[k]} of the record at tick {int(tick[k])} is not finite"
-    if bad is not None:
-        raise FormatError(f"{source}: corrupt experience, {bad}")
+    return bad

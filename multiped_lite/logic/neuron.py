@@ -25,9 +25,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from multiped_lite.limits import check_int
+from multiped_lite.limits import (
+    MAX_RECORDS,
+    MAX_TICKS,
+    check_bool,
+    check_int,
+    check_real,
+    check_seed,
+)
 
-from .experience import Experience
+from .experience import Experience, check_span
+from .formats import MAX_CODES
 from .predicates import InputPredicate, NeuronPredicate, TypePredicate, Vocabulary
 from .rules import Rule, RuleSet
 from .spi import SPISearch
@@ -42,6 +50,15 @@ VARIANT_SCOPES = ("type", "module", "both")
 VARIANT_ORDERS = ("random", "sweep")
 VARIANT_CREDITS = ("all", "variant")
 SEPARATE_ON = ("never", "mismatch")
+MAX_WINDOW_TICKS = 100_000
+"""The longest mismatch window (the ring holds that many ticks of every module)."""
+
+
+def _check_random_state(random_state, generator_ok: bool = True):
+    """None, a seed in 0..2**32-1 or (`generator_ok`) a numpy Generator; else an error."""
+    if random_state is None or (generator_ok and isinstance(random_state, np.random.Generator)):
+        return random_state
+    return check_seed(random_state, "random_state")
 
 
 @dataclass(frozen=True)
@@ -172,13 +189,14 @@ class LogicNeuron:
         use_roots: bool = False,
         random_state: int | np.random.Generator | None = None,
     ) -> None:
-        if not 0 <= index < vocabulary.n_neurons:
-            raise ValueError(f"neuron index {index} outside 0..{vocabulary.n_neurons - 1}")
-        self.index = index
+        if not isinstance(vocabulary, Vocabulary):
+            raise TypeError(f"vocabulary={vocabulary!r} must be a Vocabulary")
+        self.index = check_int(index, "neuron index", 0, vocabulary.n_neurons - 1)
         self.vocabulary = vocabulary
+        check_real(epsilon, "epsilon", 0, 1)
         self.epsilon = epsilon
-        self.use_roots = use_roots
-        self.rng = np.random.default_rng(random_state)
+        self.use_roots = check_bool(use_roots, "use_roots")
+        self.rng = np.random.default_rng(_check_random_state(random_state))
         self.set_rules(rules)
 
     def set_rules(self, rules: RuleSet | None, index: _RuleIndex | None = None) -> None:
@@ -267,7 +285,7 @@ def _check_state(state, n: int, L: int, n_inputs: int) -> dict:
         if key not in state:
             raise ValueError(f"the network state has no field {key!r}")
     check_int(state["n_cycles"], "state n_cycles", 0)
-    check_int(state["last_tick"], "state last_tick", none_ok=True)
+    check_int(state["last_tick"], "state last_tick", 0, none_ok=True)
     check_int(state.get("mismatch_n", 0), "state mismatch_n", 0)
     if state.get("sent") is not None:
         _ints(state["sent"], "sent", n, 0, L - 1)
@@ -282,7 +300,7 @@ def _check_state(state, n: int, L: int, n_inputs: int) -> dict:
         if not isinstance(rows, list) or not all(isinstance(r, list) and len(r) == 2 for r in rows):
             raise TypeError(f"state {name} must be a list of [tick, values]")
         for t, x in rows:
-            check_int(t, f"state {name} tick")
+            check_int(t, f"state {name} tick", 0)
             _ints(x, name, width, 0)
     for name, width in (("separated", 2), ("rejoined", 3)):
         for row in _rows(state.get(name, []), name):
@@ -387,6 +405,9 @@ class LogicNetwork:
     refit_every : re-run the search every this many closed cycles.
     use_roots : let the root rules decide as well.
     random_state : seed; the same seed gives bitwise the same decisions and rules.
+
+    Every parameter is checked here (so also when a checkpoint is resumed): a bad one is a
+    ValueError / TypeError naming it, its value and what it may be.
     """
 
     def __init__(
@@ -423,20 +444,19 @@ class LogicNetwork:
         use_roots: bool = False,
         random_state: int | None = None,
     ) -> None:
-        if exploration not in EXPLORATION:
-            raise ValueError(f"exploration must be one of {EXPLORATION}, got {exploration!r}")
-        if refit_every < 1 or gait_hold < 1:
-            raise ValueError("refit_every and gait_hold must be >= 1")
         self.pattern = pattern
-        self.n_levels = n_levels
+        self.n_levels = check_int(n_levels, "n_levels", 2, MAX_CODES)
         self.input_sizes = input_sizes
         self.output_symbols = output_symbols
-        self.type_predicates = type_predicates
+        self.type_predicates = check_bool(type_predicates, "type_predicates")
         self.exploration = exploration
+        check_real(epsilon, "epsilon", 0, 1)
+        check_real(gait_prob, "gait_prob", 0, 1)
         self.epsilon = epsilon
         self.gait_prob = gait_prob
-        self.gait_hold = gait_hold
+        self.gait_hold = check_int(gait_hold, "gait_hold", 1, MAX_TICKS)
         for name, value, choices in (
+            ("exploration", exploration, EXPLORATION),
             ("gait_mode", gait_mode, GAIT_MODES),
             ("variant_scope", variant_scope, VARIANT_SCOPES),
             ("variant_order", variant_order, VARIANT_ORDERS),
@@ -445,23 +465,19 @@ class LogicNetwork:
             ("decide_on", decide_on, DECIDE_ON),
             ("separate_on", separate_on, SEPARATE_ON),
         ):
-            if value not in choices:
+            if not isinstance(value, str) or value not in choices:
                 raise ValueError(f"{name} must be one of {choices}, got {value!r}")
         self.gait_mode = gait_mode
         self.variant_scope = variant_scope
         self.variant_order = variant_order
         self.variant_credit = variant_credit
         self.greedy_fallback = greedy_fallback
-        self.clock_group = clock_group
-        if mismatch_window < 1 or not 0 < mismatch_rate <= 1:
-            raise ValueError("mismatch_window must be >= 1 and mismatch_rate in (0, 1]")
+        self.clock_group = check_bool(clock_group, "clock_group")
         self.separate_on = separate_on
-        self.mismatch_window = int(mismatch_window)
-        self.mismatch_rate = float(mismatch_rate)
-        if recent_records < 1:
-            raise ValueError("recent_records must be >= 1")
+        self.mismatch_window = check_int(mismatch_window, "mismatch_window", 1, MAX_WINDOW_TICKS)
+        self.mismatch_rate = check_real(mismatch_rate, "mismatch_rate", 0, 1, open_lo=True)
         self.decide_on = decide_on
-        self.recent_records = recent_records
+        self.recent_records = check_int(recent_records, "recent_records", 1, MAX_RECORDS)
         self.test = test
         self.alpha = alpha
         self.min_support = min_support
@@ -469,10 +485,10 @@ class LogicNetwork:
         self.min_gain = min_gain
         self.max_depth = max_depth
         self.window = window
-        self.refit_every = refit_every
-        self.use_roots = use_roots
-        self.random_state = random_state
-        self.reset()
+        self.refit_every = check_int(refit_every, "refit_every", 1)
+        self.use_roots = check_bool(use_roots, "use_roots")
+        self.random_state = _check_random_state(random_state, generator_ok=False)
+        self.reset()  # (checks the vocabulary, search and experience parameters)
 
     # ------------------------------------------------------------------ state
     def reset(self) -> LogicNetwork:
@@ -639,6 +655,7 @@ class LogicNetwork:
 
     def act(self, obs, tick: int) -> np.ndarray:
         """Decide every neuron's output level for this tick and record the experience."""
+        tick = self.experience_.check_tick(tick)
         x = self._obs(obs)
         voc = self.vocabulary_
         L = voc.n_levels
@@ -774,6 +791,7 @@ class LogicNetwork:
         Extra keys of the environment's ``info["cycle"]`` are ignored. Returns the number
         of records that got the reward.
         """
+        first_tick, last_tick = check_span(first_tick, last_tick)
         span = range(first_tick, last_tick + 1)
         only = None
         if any(t in self._tick_var for t in span):  # variant_credit="variant"
@@ -989,8 +1007,8 @@ class LogicNetwork:
         if isinstance(head, dict):  # (a state of an older version knows no robot: this one)
             head = {**head, "pattern": head.get("pattern") or voc.pattern}
             head["n_levels"] = head.get("n_levels") or voc.n_levels
-        self.experience_ = Experience.from_state(head, exp_arrays, "state experience")
-        self.experience_.check_fits(voc.pattern, voc.n_levels)
+        fits = (voc.pattern, voc.n_levels)
+        self.experience_ = Experience.from_state(head, exp_arrays, "state experience", fits)
         if self.experience_.n_inputs != voc.n_inputs:
             raise ValueError("the saved experience does not fit this network's inputs")
         rules = RuleSet.from_dict(state["rules"], "state rules")

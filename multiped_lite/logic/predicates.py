@@ -201,15 +201,19 @@ class Vocabulary:
         neuron_predicates: bool = True,
         input_labels: Sequence[Sequence[str] | None] | None = None,
     ) -> None:
-        if not pattern or not isinstance(pattern, str):
-            raise ValueError("pattern must be a non-empty string such as 'SLSLSL'")
+        if not isinstance(pattern, str) or not 0 < len(pattern) <= MAX_CODES:
+            raise ValueError(f"pattern={pattern!r} must be a non-empty string such as 'SLSLSL'")
         self.pattern = pattern
-        self.n_levels = int(n_levels)
-        if self.n_levels < 2:
-            raise ValueError("n_levels must be at least 2")
-        sizes = tuple(int(s) for s in (input_sizes or (self.n_levels, self.n_levels)))
-        if not sizes or min(sizes) < 1:
-            raise ValueError("input_sizes must be a non-empty sequence of positive ints")
+        self.n_levels = check_int(n_levels, "n_levels", 2, MAX_CODES)
+        if input_sizes is None:
+            input_sizes = (self.n_levels, self.n_levels)
+        if isinstance(input_sizes, str) or not isinstance(input_sizes, Sequence | np.ndarray):
+            raise TypeError(f"input_sizes={input_sizes!r} must be a sequence of positive ints")
+        sizes = tuple(
+            check_int(s, f"input_sizes[{k}]", 1, MAX_CODES) for k, s in enumerate(input_sizes)
+        )
+        if not 0 < len(sizes) <= MAX_CODES:
+            raise ValueError(f"input_sizes={input_sizes!r} must be a non-empty sequence")
         self.input_sizes = sizes
         self.type_predicates_enabled = bool(type_predicates)
         self.neuron_predicates_enabled = bool(neuron_predicates)

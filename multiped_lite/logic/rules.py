@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from multiped_lite.limits import check_int
+from multiped_lite.limits import check_int, check_real
 
 from .formats import FormatError, read_json, write_json
 from .predicates import (
@@ -38,15 +38,6 @@ __all__ = ["Rule", "RuleSet"]
 
 _KIND = "multiped-lite.rules"
 _VERSION = 1
-
-
-def _real(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise TypeError(f"{name}={value!r} must be a number")
-    try:
-        return float(value)
-    except OverflowError:
-        raise ValueError(f"{name}={str(value)[:12]}... is too large for a number") from None
 
 
 def _unknown(p: Predicate, voc: Vocabulary) -> str | None:
@@ -253,10 +244,10 @@ class Rule:
             return cls(
                 premise=tuple(predicate_from_dict(p) for p in premise),
                 conclusion=concl,
-                estimate=_real(d.get("estimate"), "estimate"),
+                estimate=check_real(d.get("estimate"), "estimate"),
                 n_records=check_int(d.get("n_records"), "n_records", 0),
-                support=_real(d.get("support"), "support"),
-                p_value=None if p_value is None else _real(p_value, "p_value"),
+                support=check_real(d.get("support"), "support"),
+                p_value=check_real(p_value, "p_value", none_ok=True),
                 parent=check_int(parent, "parent", 0, none_ok=True),
                 id=rid,
                 maximal=d.get("maximal", False),
@@ -312,7 +303,11 @@ class RuleSet:
                 if not 0 <= r.parent < r.id:
                     raise ValueError(f"rule #{r.id} has invalid parent {r.parent}")
                 self.rules[r.parent].children.append(r.id)
-        self._by_key = {r.key: r for r in self.rules}
+        self._by_key: dict[tuple, Rule] = {}
+        for r in self.rules:
+            twin = self._by_key.setdefault(r.key, r)
+            if twin is not r:
+                raise ValueError(f"rule #{r.id} {r.formula} duplicates rule #{twin.id}")
 
     def __len__(self) -> int:
         return len(self.rules)

@@ -30,6 +30,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy import stats
 
+from multiped_lite.limits import check_bool, check_int, check_real
+
 from .experience import Experience
 from .predicates import (
     InputPredicate,
@@ -40,7 +42,7 @@ from .predicates import (
     Vocabulary,
 )
 from .rules import Rule, RuleSet
-from .significance import TESTS, GroupComparison, compare_groups, mask_product
+from .significance import GroupComparison, compare_groups, mask_product
 from .statistics import CellMasks, CycleStatistics, check_options, check_records
 
 __all__ = ["EvidenceTable", "SPISearch"]
@@ -283,6 +285,9 @@ class SPISearch:
         counts to integers, and exact half-integers (integer-structured data) would be
         decided by rounding. An implementation switch, not a hyperparameter.
 
+    The settings are checked here and again at every :meth:`fit` (ValueError / TypeError
+    naming the setting and its value).
+
     Attributes after :meth:`fit`: ``rules_`` (RuleSet), ``n_candidates_`` (refinements with
     enough support), ``n_tests_`` (significance tests run), ``fit_seconds_``.
     """
@@ -301,8 +306,12 @@ class SPISearch:
         separate=(),
         incremental: bool = True,
     ) -> None:
+        if not isinstance(vocabulary, Vocabulary):
+            raise TypeError(
+                f"vocabulary={vocabulary!r} must be a Vocabulary, e.g. Vocabulary('SLSLSL')"
+            )
         self.vocabulary = vocabulary
-        self.separate = tuple(sorted({int(j) for j in separate}))
+        self.separate = separate
         self.test = test
         self.alpha = alpha
         self.min_support = min_support
@@ -310,9 +319,30 @@ class SPISearch:
         self.min_gain = min_gain
         self.max_depth = max_depth
         self.binarize_at = binarize_at
-        self.incremental = incremental
+        self.incremental = check_bool(incremental, "incremental")
+        self.separate = self._check()
         self._statistics: CycleStatistics | None = None
         self._structure_cache: dict | None = None
+
+    def _check(self) -> tuple[int, ...]:
+        """The settings (as they are now: they may be set between fits) each typed and in
+        range, or a ValueError / TypeError naming it; returns ``separate`` as sorted ints."""
+        check_options(self.test, self.evidence)
+        check_real(self.alpha, "alpha", 0, 1, open_lo=True, open_hi=True)
+        check_real(self.min_support, "min_support", 0)
+        check_real(self.min_gain, "min_gain", 0)
+        check_int(self.max_depth, "max_depth", 0, none_ok=True)
+        check_real(self.binarize_at, "binarize_at", none_ok=True)
+        n = self.vocabulary.n_neurons
+        sep = getattr(self, "separate", ())
+        try:
+            sep = tuple(sorted({check_int(j, "separate neuron", 0, n - 1) for j in sep}))
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"separate={list(sep) if isinstance(sep, list | tuple) else sep!r}: "
+                f"neurons are 0..{n - 1}"
+            ) from None
+        return sep
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
@@ -431,18 +461,12 @@ class SPISearch:
 
     def fit(self, experience: Experience) -> SPISearch:
         """Search the rules of ``experience``; the result is in ``rules_``. Returns self."""
-        if self.test not in TESTS:
-            raise ValueError(f"test must be one of {TESTS}, got {self.test!r}")
-        if not 0 < self.alpha < 1:
-            raise ValueError("alpha must be in (0, 1)")
+        sep = self._check()
         t0 = time.perf_counter()
         voc = self.vocabulary
         if not isinstance(experience, Experience):
             raise TypeError(f"fit needs an Experience, got {type(experience).__name__}")
         experience.check_fits(voc.pattern, voc.n_levels, "search")
-        sep = tuple(sorted({int(j) for j in getattr(self, "separate", ())}))
-        if any(not 0 <= j < voc.n_neurons for j in sep):
-            raise ValueError(f"separate={list(sep)}: neurons are 0..{voc.n_neurons - 1}")
         if self.incremental and self.test != "fisher":
             st = getattr(self, "_statistics", None)
             if st is None or st.vocabulary is not voc:

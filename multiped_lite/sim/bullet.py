@@ -75,6 +75,32 @@ def _import_pybullet():
     return pybullet, bullet_client
 
 
+def check_display() -> None:
+    """A RuntimeError unless a PyBullet window can open: on Linux and other X11 systems
+    PyBullet's GUI ends the whole process (no exception) when there is no X display."""
+    if sys.platform in ("darwin", "win32"):
+        return
+    display = os.environ.get("DISPLAY")
+    if not display:
+        raise RuntimeError(
+            "gui=True needs a display (DISPLAY is not set): use gui=False, the default, "
+            "and render_mode='rgb_array' to see the robot"
+        )
+    import ctypes.util
+
+    try:
+        x11 = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
+    except OSError:  # no Xlib to ask: let PyBullet try
+        return
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    handle = x11.XOpenDisplay(display.encode())
+    if not handle:
+        raise RuntimeError(f"gui=True needs a display: cannot open DISPLAY={display!r}")
+    x11.XCloseDisplay(handle)
+
+
 class BulletSimulator(Simulator):
     """PyBullet model of the multiped (`DIRECT` mode unless ``gui=True``)."""
 
@@ -82,6 +108,10 @@ class BulletSimulator(Simulator):
 
     def __init__(self, spec: RobotSpec, *, gui: bool = False) -> None:
         super().__init__(spec)
+        if not isinstance(gui, bool | np.bool_):
+            raise TypeError(f"gui={gui!r} must be True or False")
+        if gui:
+            check_display()
         self._p, bc = _import_pybullet()
         mode = self._p.GUI if gui else self._p.DIRECT
         with _quiet():
