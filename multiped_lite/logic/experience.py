@@ -18,6 +18,7 @@ from multiped_lite.limits import MAX_RECORDS, check_int, check_real
 from multiped_lite.robot import MODULE_TYPES
 
 from .formats import MAX_CODES, FormatError, read_npz, write_npz
+from .predicates import Vocabulary
 
 __all__ = ["Experience", "check_span"]
 
@@ -80,6 +81,96 @@ def _codes(values, name: str, hi: int | None, at: str = "") -> np.ndarray:
     return a
 
 
+def _column(values, name: str, n: int | None, kinds: str) -> np.ndarray:
+    """`values` as a 1-D array of `n` records (None: any) of a dtype kind in `kinds`."""
+    a = np.asarray(values)
+    if a.ndim != 1:
+        raise ValueError(f"{name} of shape {a.shape} must be a column: one value per record")
+    if n is not None and len(a) != n:
+        raise ValueError(f"{name} has {len(a)} records, neuron has {n}")
+    if a.size and a.dtype.kind not in kinds:
+        want = {"iu": "integers", "iuf": "numbers", "iuUS": "integers or strings"}[kinds]
+        raise TypeError(f"{name} must be {want}, got dtype {a.dtype}")
+    return a
+
+
+def _in_range(a: np.ndarray, name: str, lo: int, hi: int, why: str = "", col=None) -> None:
+    """A ValueError naming the first row of `a` outside lo..hi (of column `col` of `name`),
+    its value and the range."""
+    bad = np.flatnonzero((a < lo) | (a > hi))
+    if bad.size:
+        k = int(bad[0])
+        at = f"{name}[{k}]" if col is None else f"{name}[{k}, {col}]"
+        try:
+            check_int(a[k], at, lo, hi)
+        except ValueError as exc:
+            raise ValueError(f"{exc}{why}") from None
+
+
+def _ranges(vocabulary, n_levels) -> tuple[int, tuple[int, ...] | None, int | None]:
+    """(number of neurons, input sizes, levels) that plain records must fit: those of
+    `vocabulary`, else what the columns store (and `n_levels` where given)."""
+    n_levels = check_int(n_levels, "n_levels", 2, MAX_CODES, none_ok=True)
+    if vocabulary is None:
+        return MAX_CODES, None, n_levels
+    if not isinstance(vocabulary, Vocabulary):
+        raise TypeError(f"vocabulary={vocabulary!r} must be a Vocabulary or None")
+    if n_levels is not None and n_levels != vocabulary.n_levels:
+        raise ValueError(
+            f"n_levels={n_levels}, but the vocabulary has {vocabulary.n_levels} levels"
+        )
+    return vocabulary.n_neurons, vocabulary.input_sizes, vocabulary.n_levels
+
+
+def _input_rows(inputs, n: int, sizes: tuple[int, ...] | None) -> np.ndarray:
+    """`inputs` as `n` rows of integers, each input within its size (None: any stored)."""
+    inputs = np.asarray(inputs)
+    if inputs.ndim == 1:
+        inputs = inputs.reshape(-1, 1)
+    if inputs.ndim != 2 or len(inputs) != n:
+        raise ValueError(
+            f"inputs of shape {inputs.shape}: give one row of inputs for each of the "
+            f"{n} records (shape ({n}, number of inputs))"
+        )
+    if inputs.dtype.kind not in "iu":
+        raise TypeError(f"inputs must be integers, got dtype {inputs.dtype}")
+    if sizes is not None and inputs.shape[1] != len(sizes):
+        raise ValueError(
+            f"inputs has {inputs.shape[1]} columns, the vocabulary {len(sizes)} inputs "
+            f"(input_sizes={list(sizes)})"
+        )
+    for k in range(inputs.shape[1]):
+        hi = MAX_CODES if sizes is None else sizes[k]
+        why = "" if sizes is None else f" (input_{k + 1} has {hi} values)"
+        _in_range(inputs[:, k], "inputs", 0, hi - 1, why, col=k)
+    return inputs
+
+
+def _cycle_ids(cycle: np.ndarray, reward: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Cycle ids 0.. by first appearance of the rewarded records' `cycle` labels (-1: not
+    rewarded); a cycle whose records have different rewards is a ValueError (`rows`: the
+    records' rows in the caller's columns)."""
+    ids = np.full(len(cycle), -1, np.int64)
+    done = np.flatnonzero(~np.isnan(reward))
+    if not done.size:
+        return ids
+    labels, first, inv = np.unique(cycle[done], return_index=True, return_inverse=True)
+    rank = np.empty(len(labels), np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(labels))
+    r = reward[done]
+    ref = first[inv.reshape(-1)]
+    bad = np.flatnonzero(r != r[ref])
+    if bad.size:
+        k = int(bad[0])
+        a, b = int(rows[done[ref[k]]]), int(rows[done[k]])
+        raise ValueError(
+            f"cycle={cycle[done[k]].item()!r}: reward[{a}]={r[ref[k]]} but reward[{b}]={r[k]}; the "
+            "records of one cycle share one reward (give each its own cycle if they do not)"
+        )
+    ids[done] = rank[inv.reshape(-1)]
+    return ids
+
+
 class Experience:
     """Columnar (numpy) log of ``(tick, neuron, inputs, output)`` records and their rewards.
 
@@ -117,6 +208,67 @@ class Experience:
         self._stop = 0
         self._next_cycle = 0
         self.n_dropped = 0
+
+    @classmethod
+    def from_arrays(
+        cls,
+        neuron,
+        inputs,
+        output,
+        reward,
+        cycle=None,
+        tick=None,
+        *,
+        vocabulary=None,
+        n_levels: int | None = None,
+        neuron_base: int = 1,
+    ) -> Experience:
+        """An experience from plain columns of one record per row, in one call.
+
+        ``neuron``: the unit of each record, numbered from ``neuron_base`` (default 1, as
+        rules print ``i=j``; 0 for 0-based numbers). ``inputs``: one row of input values per
+        record (or a 1-D column for one input). ``output``: the output level. ``reward``:
+        the record's reward, NaN = not rewarded yet (kept, never used by the statistics,
+        rewardable later by :meth:`assign_reward`). ``cycle``: group ids (integers or
+        strings, only equality matters): records of one cycle share one reward and are one
+        unit of evidence; default: the tick. ``tick``: integers >= 0 (records are kept
+        sorted by tick, stably); default: the row number, so by default every record is
+        its own cycle. With a ``vocabulary`` (or ``n_levels``), neurons, inputs and levels
+        are checked against its ranges. Stored 0-based, as everywhere inside.
+
+        A bad column is a TypeError / ValueError naming it, the row, the value and the
+        expected range (in the numbering given).
+        """
+        base = check_int(neuron_base, "neuron_base", 0, 1)
+        neuron = _column(neuron, "neuron", None, "iu")
+        n = len(neuron)
+        if not 0 < n <= MAX_RECORDS:
+            raise ValueError(f"neuron has {n} records: give 1..{MAX_RECORDS}")
+        n_neurons, sizes, n_levels = _ranges(vocabulary, n_levels)
+        units = "the neurons" if vocabulary is None else f"the vocabulary's {n_neurons} neurons"
+        hint = f" ({units}, numbered from neuron_base={base}"
+        hint += ", as rules print i=j; neuron_base=0 for 0-based numbers)" if base else ")"
+        _in_range(neuron, "neuron", base, base + n_neurons - 1, hint)
+        inputs = _input_rows(inputs, n, sizes)
+        output = _column(output, "output", n, "iu")
+        why = "" if n_levels is None else f" ({n_levels} output levels)"
+        _in_range(output, "output", 0, (n_levels or MAX_CODES) - 1, why)
+        reward = _column(reward, "reward", n, "iuf").astype(np.float64)
+        bad = np.flatnonzero(np.isinf(reward))
+        if bad.size:
+            k = int(bad[0])
+            check_real(reward[k], f"reward[{k}]", of=" (NaN: not rewarded yet)")
+        tick = np.arange(n) if tick is None else _column(tick, "tick", n, "iu")
+        _in_range(tick, "tick", 0, _INT64_MAX)
+        cycle = tick if cycle is None else _column(cycle, "cycle", n, "iuUS")
+        order = np.argsort(tick, kind="stable")
+        exp = cls(inputs.shape[1], capacity=n, n_levels=n_levels)
+        exp.append(tick[order], neuron[order] - base, inputs[order], output[order])
+        ids = _cycle_ids(cycle[order], reward[order], order)
+        exp._reward[:n] = reward[order]
+        exp._cycle[:n] = ids
+        exp._next_cycle = int(ids.max()) + 1
+        return exp
 
     # ------------------------------------------------------------------ columns
     @property

@@ -15,6 +15,24 @@ every module) is ``output_symbols="shared"``. Optional module-type predicates
 ``type(i) = S`` sit between general and module-specific rules (an extension, off by default).
 
 Neurons are numbered 1..n in the notation (``i = 1`` is module 1); arrays are 0-based.
+
+SPI on plain data (no robot): :meth:`Vocabulary.plain` has one shared output symbol per
+level, :meth:`~.experience.Experience.from_arrays` takes the columns (units 1-based, as
+rules print ``i=j``), ``Rule.level`` maps a conclusion back to its level. Planted here: the
+output should equal the input, and unit 3 gains from level 1 whatever the input:
+
+>>> import numpy as np
+>>> from multiped_lite.logic import Experience, SPISearch, Vocabulary
+>>> rng = np.random.default_rng(0)
+>>> unit, x, y = rng.integers(1, 4, 3000), rng.integers(0, 2, 3000), rng.integers(0, 2, 3000)
+>>> reward = (y == x) + (unit == 3) * (y == 1) + rng.normal(0, 0.5, 3000)
+>>> voc = Vocabulary.plain(n_neurons=3, input_sizes=[2], n_levels=2)
+>>> exp = Experience.from_arrays(unit, x, y, reward, vocabulary=voc)
+>>> for r in SPISearch(voc).fit(exp).rules_.accepted():
+...     print(r.formula, "level", r.level)
+∀i (input_1(i)=0, output(i)=y0 → r) level 0
+∀i (i=3, output(i)=y1 → r) level 1
+∀i (input_1(i)=1, output(i)=y1 → r) level 1
 """
 
 from __future__ import annotations
@@ -40,6 +58,9 @@ __all__ = [
     "default_symbols",
     "predicate_from_dict",
 ]
+
+PLAIN_TYPE = "N"
+"""The one unit type of a :meth:`Vocabulary.plain` vocabulary (not a robot module type)."""
 
 _TYPED_3 = {"S": ("up", "mid", "down"), "L": ("forward", "mid", "back")}
 _TYPED_2 = {"S": ("up", "down"), "L": ("forward", "back")}
@@ -72,9 +93,14 @@ class InputPredicate:
 
 @dataclass(frozen=True)
 class OutputPredicate:
-    """``output(i) = y``: the neuron sends output symbol ``y`` (false where y does not exist)."""
+    """``output(i) = y``: the neuron sends output symbol ``y`` (false where y does not exist).
+
+    ``level``: the output level the symbol stands for (set by a :class:`Vocabulary`; None
+    when made by hand); not part of its identity, nor printed or saved.
+    """
 
     symbol: str
+    level: int | None = field(default=None, compare=False, repr=False)
 
     family = "output"
 
@@ -253,7 +279,14 @@ class Vocabulary:
             dtype=np.int16,
         )
 
-        self.output_predicates = tuple(OutputPredicate(s) for s in self.symbols)
+        # every symbol stands for one level: a symbol spelled alike in two types is either
+        # shared (the same level everywhere) or qualified with its type
+        self.symbol_levels: dict[str, int] = {
+            s: lv for syms in self.type_symbols.values() for lv, s in enumerate(syms)
+        }
+        self.output_predicates = tuple(
+            OutputPredicate(s, self.symbol_levels[s]) for s in self.symbols
+        )
         self.input_predicates = tuple(
             InputPredicate(k + 1, v, self._label(k, v))
             for k, size in enumerate(sizes)
@@ -271,6 +304,49 @@ class Vocabulary:
         )
 
     # ------------------------------------------------------------------ construction
+    @classmethod
+    def plain(
+        cls,
+        n_neurons: int,
+        input_sizes: Sequence[int],
+        n_levels: int,
+        *,
+        symbols: Sequence[str] | None = None,
+        neuron_predicates: bool = True,
+        input_labels: Sequence[Sequence[str] | None] | None = None,
+    ) -> Vocabulary:
+        """The vocabulary of plain data (no robot): ``n_neurons`` units numbered 1..n as
+        in ``i=j``, inputs of ``input_sizes`` values each, and ONE output symbol per level
+        shared by every unit (``symbols``, default ``y0..y{n_levels-1}``), so a general
+        rule pools all units. Saved as a vocabulary of pattern ``"N" * n_neurons``."""
+        n = check_int(n_neurons, "n_neurons", 1, MAX_CODES)
+        n_levels = check_int(n_levels, "n_levels", 2, MAX_CODES)
+        spec: str | dict[str, tuple[str, ...]] = "shared"
+        if symbols is not None:
+            if isinstance(symbols, str) or not isinstance(symbols, Sequence | np.ndarray):
+                raise TypeError(f"symbols={symbols!r} must be a sequence of {n_levels} strings")
+            spec = {PLAIN_TYPE: tuple(str(x) for x in symbols)}
+        return cls(
+            PLAIN_TYPE * n,
+            n_levels,
+            input_sizes,
+            output_symbols=spec,
+            neuron_predicates=neuron_predicates,
+            input_labels=input_labels,
+        )
+
+    @property
+    def is_plain(self) -> bool:
+        """Made by :meth:`plain` (one unit type, one shared symbol per level)."""
+        return set(self.pattern) == {PLAIN_TYPE} and not self.type_predicates_enabled
+
+    def symbol_level(self, symbol: str) -> int:
+        """The output level that ``symbol`` stands for (one per symbol), else ValueError."""
+        level = self.symbol_levels.get(symbol)
+        if level is None:
+            raise ValueError(f"output symbol {symbol!r} is not one of {list(self.symbols)}")
+        return level
+
     def _symbols_per_type(self, spec) -> dict[str, tuple[str, ...]]:
         if spec == "typed":
             return {t: default_symbols(t, self.n_levels) for t in self.module_types}
@@ -412,6 +488,13 @@ class Vocabulary:
         return hash((self.pattern, self.n_levels, self.input_sizes))
 
     def __repr__(self) -> str:
+        if self.is_plain:
+            spec = self.output_symbols_spec
+            syms = "" if spec == "shared" else f", symbols={list(self.symbols)!r}"
+            return (
+                f"Vocabulary.plain(n_neurons={self.n_neurons}, input_sizes={self.input_sizes}, "
+                f"n_levels={self.n_levels}{syms})"
+            )
         return (
             f"Vocabulary(pattern={self.pattern!r}, n_levels={self.n_levels}, "
             f"input_sizes={self.input_sizes}, output_symbols={self.output_symbols_spec!r}, "
@@ -424,7 +507,8 @@ class Vocabulary:
         lines.append("X: " + ", ".join(str(p) for p in self.input_predicates))
         lines.append("Y: " + ", ".join(str(p) for p in self.output_predicates))
         for t in self.module_types:
-            lines.append(f"   type {t} outputs by level: " + ", ".join(self.type_symbols[t]))
+            who = "" if self.is_plain else f"type {t} "
+            lines.append(f"   {who}outputs by level: " + ", ".join(self.type_symbols[t]))
         if self.neuron_predicates:
             lines.append("P: " + ", ".join(str(p) for p in self.neuron_predicates))
         if self.type_predicates:

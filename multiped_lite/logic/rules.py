@@ -116,6 +116,18 @@ class Rule:
         return None
 
     @property
+    def level(self) -> int:
+        """The output level of the conclusion (every symbol of a vocabulary stands for one
+        level); ValueError for a conclusion made by hand, outside any vocabulary."""
+        if self.conclusion.level is None:
+            raise ValueError(
+                f"rule #{self.id}: the level of {self.conclusion} is unknown (a conclusion "
+                "made outside a vocabulary): put the rule in RuleSet(rules, vocabulary) or "
+                "use vocabulary.symbol_level(symbol)"
+            )
+        return self.conclusion.level
+
+    @property
     def is_general(self) -> bool:
         return self.module is None
 
@@ -298,6 +310,10 @@ class RuleSet:
                 raise ValueError(f"rule ids must be 0..n-1 in order (rule {k} has id {r.id})")
         for r in self.rules:
             r.children = []
+            if vocabulary is not None and r.conclusion.symbol in vocabulary.symbol_index:
+                r.conclusion = vocabulary.output_predicates[
+                    vocabulary.symbol_index[r.conclusion.symbol]
+                ]  # the same predicate, with its level
         for r in self.rules:
             if r.parent is not None:
                 if not 0 <= r.parent < r.id:
