@@ -49,7 +49,8 @@ def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 4.0) -
 
     if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not 0 < fps < math.inf:
         raise ValueError(f"fps={fps!r} must be a positive number of frames per second")
-    if not len(frames):
+    frames = list(frames)
+    if not frames:
         raise ValueError("no frames to write: render with render_mode='rgb_array'")
     path = check_gif_path(path)
     images, shape = [], None

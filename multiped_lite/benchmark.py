@@ -163,9 +163,6 @@ def run_benchmark(
         check_ticks(ticks * baseline_factor, longest, "ticks x baseline_factor")
     eval_every = check_int(eval_every, "eval_every", 1)
     workers = check_int(workers, "workers", 1, none_ok=True)
-    if out is not None:
-        out = check_out(out, ARTEFACTS)
-    old = previous_result(out, ticks, baseline_factor) if merge and out is not None else None
     jobs, skipped = [], []
     for sim in sims:
         for method in methods:
@@ -180,6 +177,9 @@ def run_benchmark(
                     jobs.append((method, sim, p, seed, budget, max(every, 1)))
     if not jobs:
         raise ValueError(f"nothing to run: {'; '.join(skipped)}")
+    if out is not None:
+        out = check_out(out, ARTEFACTS)
+    old = previous_result(out, ticks, baseline_factor) if merge and out is not None else None
     oracles = {(s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in sims for p in patterns}
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     if workers > 1:

@@ -39,6 +39,13 @@ class CheckpointError(ValueError):
     """A checkpoint file that cannot be used, and why."""
 
 
+def _plain(value):
+    """numpy scalars (a parameter given as np.int64 / np.float32) as their Python value."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} {value!r} cannot be written to a checkpoint")
+
+
 def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
     """Write the state of a training loop after `tick` ticks (atomically: a killed or
     failing write leaves the previous checkpoint as it was)."""
@@ -67,8 +74,8 @@ def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
         "sim_s": res.sim_s,
     }
     try:
-        text = json.dumps(header, allow_nan=False)
-    except ValueError as e:  # a NaN/infinity: it could not be read back
+        text = json.dumps(header, allow_nan=False, default=_plain)
+    except (ValueError, TypeError) as e:  # a NaN/infinity or an object: not readable back
         raise ValueError(f"{path}: cannot checkpoint tick {tick}: {e}") from None
     data = {
         "header": np.array(text),

@@ -453,7 +453,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("multiped-lite: interrupted", file=sys.stderr)
         return 130
-    except (CliError, ValueError, TypeError, OSError, MemoryError) as e:
+    except (CliError, ValueError, TypeError, OSError, MemoryError, ImportError) as e:
         _debug()
         print(f"multiped-lite: error: {_one_line(e, values)}", file=sys.stderr)
         return 2

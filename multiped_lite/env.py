@@ -43,7 +43,7 @@ import numpy as np
 from gymnasium import spaces
 
 from multiped_lite.faults import Fault, FaultsLike, check_faults
-from multiped_lite.limits import MAX_TICKS, check_int, check_seed
+from multiped_lite.limits import check_int, check_seed
 from multiped_lite.reward import StepCycleReward
 from multiped_lite.robot import RobotSpec
 from multiped_lite.sim.base import Simulator, check_image_size
@@ -97,7 +97,7 @@ class MultipedEnv(gym.Env):
         check_simulator(sim)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r}: use None or 'rgb_array'")
-        max_ticks = check_int(max_ticks, "max_ticks", 1, MAX_TICKS, none_ok=True)
+        max_ticks = check_int(max_ticks, "max_ticks", 1, none_ok=True)
         if not isinstance(gui, bool | np.bool_):
             raise TypeError(f"gui={gui!r} must be True or False")
         if gui and sim != "bullet":

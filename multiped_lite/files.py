@@ -18,7 +18,9 @@ path the caller gave, never the temporary.
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -53,7 +55,9 @@ def clean_stale_temporaries(path: str | os.PathLike) -> list[Path]:
     """Remove the temporaries that killed writers of `path` left; returns those removed."""
     path = Path(path)
     removed = []
-    for tmp in path.parent.glob(f".{path.name}.*.tmp"):
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        if not tmp.name.startswith(f".{path.name}."):
+            continue
         pid = tmp.name[len(path.name) + 2 : -4]
         if pid.isdigit() and not _alive(int(pid)):
             with contextlib.suppress(OSError):
@@ -100,6 +104,8 @@ def atomic_write(path: str | os.PathLike, mode: str = "wb", **kwargs: Any) -> It
             f.flush()
             os.fsync(f.fileno())
             f.close()
+            if path.exists():  # keep the file's permissions (a private file stays private)
+                os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode))
             os.replace(tmp, path)
         except OSError as e:
             raise _named(e, given, path) from None

@@ -5,6 +5,7 @@ is made, and the CLI saves with the Agg backend.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -110,6 +111,12 @@ def save(fig, path) -> None:
     and close it; a failed save leaves an older file whole."""
     import matplotlib.pyplot as plt
 
+    if not isinstance(path, str | os.PathLike):  # a file object: matplotlib writes to it
+        try:
+            fig.savefig(path, dpi=110, bbox_inches="tight")
+        finally:
+            plt.close(fig)
+        return
     try:
         path = Path(path)
         fmt = path.suffix[1:].lower()

@@ -69,7 +69,6 @@ ENV_CONSTRUCTION = [
     _case("faults", dict(faults="reverse:9"), ValueError, "module 9"),
     _case("faults-trailing-comma", dict(faults="reverse:4,"), ValueError, "'reverse:4,'.*empty"),
     _case("faults-friction-huge", dict(faults="friction:1e308"), ValueError, r"1e\+308.*100"),
-    _case("max_ticks-huge", dict(max_ticks=10**30), ValueError, "max_ticks=10{30}"),
     _case("gui-str", dict(gui="yes"), TypeError, "gui='yes' must be True or False"),
     _case("gui-int", dict(gui=1), TypeError, "gui=1"),
 ]
@@ -625,6 +624,7 @@ def test_valid_options_still_run_and_render(sim):
     assert e.render().shape == (12, 16, 3)
     assert e.step(ZEROS)[3] is False and e.step(ZEROS)[3] is True  # truncated at max_ticks
     e.close()
+    make_env(sim, max_ticks=10**8).close()  # the env keeps no history: no memory bound
     e2 = make_env(sim, max_ticks=None, max_cycle_ticks=np.int64(5))
     assert e2.reset(seed=0)[0].tolist() == [0, 0]
     e2.close()

@@ -88,6 +88,8 @@ def _column(values, name: str, n: int | None, kinds: str) -> np.ndarray:
         raise ValueError(f"{name} of shape {a.shape} must be a column: one value per record")
     if n is not None and len(a) != n:
         raise ValueError(f"{name} has {len(a)} records, neuron has {n}")
+    if a.dtype == object and "U" in kinds and all(isinstance(x, str) for x in a):
+        a = a.astype(str)  # e.g. a pandas column of strings
     if a.size and a.dtype.kind not in kinds:
         want = {"iu": "integers", "iuf": "numbers", "iuUS": "integers or strings"}[kinds]
         raise TypeError(f"{name} must be {want}, got dtype {a.dtype}")
@@ -608,9 +610,12 @@ def _check_fits(robot: tuple, pattern: str, n_levels: int, what: str = "network"
     another robot."""
     mine = (robot[0] or pattern, robot[1] or n_levels)
     if mine != (pattern, n_levels):
+        of = "robot" if robot[0] else "a robot of unknown pattern"
+        of += f" {robot[0]!r}" if robot[0] else ""
+        levels = f"{robot[1]} levels" if robot[1] else "unknown levels"
         raise ValueError(
-            f"this experience is of robot {mine[0]!r} with {mine[1]} levels; it does not "
-            f"fit a {what} of robot {pattern!r} with {n_levels} levels"
+            f"this experience is of {of} with {levels}; it does not fit a {what} of robot "
+            f"{pattern!r} with {n_levels} levels"
         )
 
 

@@ -123,6 +123,13 @@ def _refuse_constant(name: str):
     raise ValueError(f"{name} is not a finite number")
 
 
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"{text} is not a finite number")
+    return value
+
+
 def parse_json(text: str, what: str) -> Any:
     """JSON without NaN/Infinity; :class:`FormatError` ``"{what} (...)"`` if it is not.
 
@@ -132,7 +139,7 @@ def parse_json(text: str, what: str) -> Any:
     multiped_lite.logic.formats.FormatError: x.json (NaN is not a finite number)
     """
     try:
-        return json.loads(text, parse_constant=_refuse_constant)
+        return json.loads(text, parse_constant=_refuse_constant, parse_float=_finite_float)
     except RecursionError:
         raise FormatError(f"{what} (JSON nested too deeply)") from None
     except ValueError as exc:  # JSONDecodeError, NaN/Infinity, ints of over 4300 digits

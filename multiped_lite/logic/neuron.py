@@ -1001,24 +1001,24 @@ class LogicNetwork:
         a state that does not fit raises ValueError / TypeError naming the field."""
         voc, n, W = self.vocabulary_, self.n_neurons, self.mismatch_window
         state = _check_state(state, n, voc.n_levels, voc.n_inputs)
-        self.reset()
+        # everything is read and checked before the network changes (a bad state leaves it)
         exp_arrays = {k[4:]: a for k, a in arrays.items() if k.startswith("exp.")}
         head = state["experience"]
         if isinstance(head, dict):  # (a state of an older version knows no robot: this one)
             head = {**head, "pattern": head.get("pattern") or voc.pattern}
             head["n_levels"] = head.get("n_levels") or voc.n_levels
         fits = (voc.pattern, voc.n_levels)
-        self.experience_ = Experience.from_state(head, exp_arrays, "state experience", fits)
-        if self.experience_.n_inputs != voc.n_inputs:
+        experience = Experience.from_state(head, exp_arrays, "state experience", fits)
+        if experience.n_inputs != voc.n_inputs:
             raise ValueError("the saved experience does not fit this network's inputs")
         rules = RuleSet.from_dict(state["rules"], "state rules")
         _check_vocabulary(rules, voc)
-        spans = {f: [list(s) for s in sp] for f, sp in state.get("rule_spans", {}).items()}
-        self.separated_ = [[int(j), int(t)] for j, t in state.get("separated", [])]
-        self.rejoined_ = [[int(j), int(a), int(t)] for j, a, t in state.get("rejoined", [])]
-        for j in self._apart:
-            self.groups_[j] = f"module {j + 1}"
-        self.search_.separate = self._apart
+        try:
+            type(self.rng_.bit_generator)().state = state["rng"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(
+                f"state rng is not a {type(self.rng_.bit_generator).__name__} state ({exc!r})"
+            ) from None
         mm = arrays.get("net.mismatch")
         if mm is not None:
             for key, shape in (
@@ -1030,6 +1030,15 @@ class LogicNetwork:
                 if a is None or a.shape != shape or a.dtype.kind not in "iub":
                     got = None if a is None else a.shape
                     raise ValueError(f"the saved {key} history {got} does not fit {shape}")
+        self.reset()
+        self.experience_ = experience
+        spans = {f: [list(s) for s in sp] for f, sp in state.get("rule_spans", {}).items()}
+        self.separated_ = [[int(j), int(t)] for j, t in state.get("separated", [])]
+        self.rejoined_ = [[int(j), int(a), int(t)] for j, a, t in state.get("rejoined", [])]
+        for j in self._apart:
+            self.groups_[j] = f"module {j + 1}"
+        self.search_.separate = self._apart
+        if mm is not None:
             self._mismatch = mm.astype(bool)
             self._mismatch_tick = np.asarray(arrays["net.mismatch_tick"], np.int64).copy()
             self._sent_ring = np.asarray(arrays["net.sent_ring"], np.int64).copy()
@@ -1037,12 +1046,7 @@ class LogicNetwork:
         self._sent = state.get("sent")
         self._set_rules(rules, None)
         self.rule_spans_ = spans
-        try:
-            self.rng_.bit_generator.state = state["rng"]
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(
-                f"state rng is not a {type(self.rng_.bit_generator).__name__} state ({exc!r})"
-            ) from None
+        self.rng_.bit_generator.state = state["rng"]
         self.n_cycles_ = int(state["n_cycles"])
         v = state["variant"]
         if v is not None and "phase" in v:
