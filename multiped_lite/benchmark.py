@@ -129,6 +129,27 @@ def run_one(
     return row
 
 
+def plan_jobs(sims, methods, patterns, seeds, ticks, baseline_factor, eval_every=50):
+    """The runs (method, sim, pattern, seed, budget, eval_every) of a benchmark and the
+    skipped ones (q-joint on robots with too many joint actions); a ValueError if nothing
+    is left to run."""
+    jobs, skipped = [], []
+    for sim in sims:
+        for method in methods:
+            budget = ticks if method.startswith("spi") else ticks * baseline_factor
+            # the baselines' longer curves are measured 4x less densely (relative to budget)
+            every = eval_every if method.startswith("spi") else eval_every * baseline_factor // 4
+            for p in patterns:
+                if method == "q-joint" and 3 ** len(p) > 4096:
+                    skipped.append(f"q-joint on {p}: 3^{len(p)} joint actions is too many")
+                    continue
+                for seed in range(seeds):
+                    jobs.append((method, sim, p, seed, budget, max(every, 1)))
+    if not jobs:
+        raise ValueError(f"nothing to run: {'; '.join(skipped)}")
+    return jobs, skipped
+
+
 def run_benchmark(
     sims=("lite",),
     methods=METHODS,
@@ -163,20 +184,7 @@ def run_benchmark(
         check_ticks(ticks * baseline_factor, longest, "ticks x baseline_factor")
     eval_every = check_int(eval_every, "eval_every", 1)
     workers = check_int(workers, "workers", 1, none_ok=True)
-    jobs, skipped = [], []
-    for sim in sims:
-        for method in methods:
-            budget = ticks if method.startswith("spi") else ticks * baseline_factor
-            # the baselines' longer curves are measured 4x less densely (relative to budget)
-            every = eval_every if method.startswith("spi") else eval_every * baseline_factor // 4
-            for p in patterns:
-                if method == "q-joint" and 3 ** len(p) > 4096:
-                    skipped.append(f"q-joint on {p}: 3^{len(p)} joint actions is too many")
-                    continue
-                for seed in range(seeds):
-                    jobs.append((method, sim, p, seed, budget, max(every, 1)))
-    if not jobs:
-        raise ValueError(f"nothing to run: {'; '.join(skipped)}")
+    jobs, skipped = plan_jobs(sims, methods, patterns, seeds, ticks, baseline_factor, eval_every)
     if out is not None:
         out = check_out(out, ARTEFACTS)
     old = previous_result(out, ticks, baseline_factor) if merge and out is not None else None

@@ -206,24 +206,6 @@ def _check_cycles(cycles: int, gait, spec, gif: bool) -> None:
         )
 
 
-def _check_runnable(methods: list[str], patterns: list[str]) -> None:
-    """Refuse a benchmark in which every run would be skipped (q-joint on large robots)."""
-    from multiped_lite.baselines.qlearning import QLearning
-
-    if methods != ["q-joint"]:
-        return
-    for p in patterns:
-        try:
-            QLearning(p, mode="joint")
-            return
-        except ValueError:
-            pass
-    raise CliError(
-        f"--methods q-joint on --patterns {','.join(patterns)}: nothing to run, every robot "
-        "has too many joint actions; add a smaller robot or another method"
-    )
-
-
 # --- the commands
 
 
@@ -288,7 +270,7 @@ def cmd_adapt(args: argparse.Namespace) -> int:
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from multiped_lite.benchmark import ARTEFACTS, METHODS, markdown_table, run_benchmark
+    from multiped_lite.benchmark import ARTEFACTS, METHODS, markdown_table, plan_jobs, run_benchmark
     from multiped_lite.env import SIMULATORS
 
     sims = _names(args.sims, "--sims", SIMULATORS)
@@ -301,7 +283,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         budget = f"--ticks {args.ticks} x --baseline-factor {args.baseline_factor}"
         check_ticks(args.ticks * args.baseline_factor, n_modules, budget)
     check_int(args.workers, "--workers", 1, 4 * (os.cpu_count() or 1), none_ok=True)
-    _check_runnable(methods, patterns)
+    plan_jobs(sims, methods, patterns, args.seeds, args.ticks, args.baseline_factor)  # not empty
     if args.merge:
         from multiped_lite.benchmark import previous_result
 
