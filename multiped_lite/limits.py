@@ -129,6 +129,22 @@ def check_real(
     return v
 
 
+def check_choice(value: Any, name: str, choices: tuple[str, ...], note: str = "") -> str:
+    """`value` if it is one of the strings `choices`, else a ValueError listing them.
+
+    >>> check_choice("lite", "sim", ("lite", "bullet"))
+    'lite'
+    >>> check_choice("mujoco", "sim", ("lite", "bullet"))
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown sim 'mujoco': use one of lite, bullet
+    """
+    if not isinstance(value, str) or value not in choices:
+        shown = repr(value) if len(repr(value)) <= 100 else repr(value)[:100] + "..."
+        raise ValueError(f"unknown {name} {shown}{note}: use one of {', '.join(choices)}")
+    return value
+
+
 def check_bool(value: Any, name: str) -> bool:
     """`value` if it is True or False, else a TypeError naming it."""
     if not isinstance(value, bool | np.bool_):
