@@ -7,6 +7,11 @@ Every variant is the kit's learner with one or more choices changed (the environ
 cycle rule / reward, the network's exploration, output symbols, type predicates, the
 test, ...). For each seed it records the greedy speed as a fraction of the oracle at the
 end, and the first tick from which it stays at or above 85% of the oracle.
+
+The rows of options that lost every measurement and were removed from the learner
+(whole-cycle variants, a sweep of variants, crediting only a variant's outputs, deciding on
+recent records, module 1 exploring alone) are gone; their measured results are in
+docs/learner.md, "Options that were removed".
 """
 
 from __future__ import annotations
@@ -20,12 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-from multiped_lite.experiment import VARIANTS
+from multiped_lite.config import KIT, PAPER
 
-KIT_ENV, KIT_NET = VARIANTS["kit"]["env"], VARIANTS["kit"]["net"]
+KIT_ENV = KIT.env.options()
 ABLATIONS: dict[str, tuple[dict, dict]] = {
     "kit": ({}, {}),
-    "paper (literal)": (VARIANTS["paper"]["env"], VARIANTS["paper"]["net"]),
+    "paper (literal)": (
+        PAPER.env.options(),
+        {"output_symbols": "shared", "exploration": "neuron"},  # (over the kit, as measured)
+    ),
     "kit until 2026-12 (cycle: back at its first level; S / (ticks - 1))": (
         {"cycle_rule": "return", "reward_divisor": "paper"},
         {},
@@ -35,7 +43,6 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "shared output symbols": ({}, {"output_symbols": "shared"}),
     "exploration per neuron": ({}, {"exploration": "neuron"}),
     "exploration per type, no gait variants": ({}, {"exploration": "type"}),
-    "module 1 explores as its own group": ({}, {"clock_group": True}),
     "type predicates": ({}, {"type_predicates": True}),
     "welch t-test": ({}, {"test": "welch"}),
     "record-level evidence (naive)": ({}, {"evidence": "record"}),
@@ -50,52 +57,22 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "gait hold 12 cycles": ({}, {"gait_hold": 12}),
     "window 200 ticks": ({}, {"window": 1200}),
     "window 800 ticks": ({}, {"window": 4800}),
-    "decide on recent records (24)": ({}, {"decide_on": "recent"}),
-    "decide on recent (24) + gait hold 8": ({}, {"decide_on": "recent", "gait_hold": 8}),
-    "whole-cycle variants": ({}, {"gait_mode": "cycle"}),
-    "whole-cycle variants, hold 8": ({}, {"gait_mode": "cycle", "gait_hold": 8}),
-    "whole-cycle variants + decide on recent": ({}, {"gait_mode": "cycle", "decide_on": "recent"}),
     "variants by type or module": ({}, {"variant_scope": "both"}),
     "variants by module only": ({}, {"variant_scope": "module"}),
-    "variants by type or module + recent": ({}, {"variant_scope": "both", "decide_on": "recent"}),
     "variants by type or module + hold 8": ({}, {"variant_scope": "both", "gait_hold": 8}),
-    "variants by type or module + recent, p 0.6, hold 3": (
-        {},
-        {"variant_scope": "both", "decide_on": "recent", "gait_prob": 0.6, "gait_hold": 3},
-    ),
-    "sweep of type then module variants + recent, p 0.6, hold 3": (
-        {},
-        {
-            "variant_scope": "both",
-            "variant_order": "sweep",
-            "decide_on": "recent",
-            "gait_prob": 0.6,
-            "gait_hold": 3,
-        },
-    ),
-    "sweep + variant cycles credit only the changed outputs": (
-        {},
-        {
-            "variant_scope": "both",
-            "variant_order": "sweep",
-            "variant_credit": "variant",
-            "gait_prob": 0.6,
-            "gait_hold": 4,
-        },
-    ),
 }
 
 
 def run(name: str, sim: str, pattern: str, seed: int, ticks: int, oracle_v: float) -> dict:
     from multiped_lite.env import make_env
-    from multiped_lite.logic.neuron import LogicNetwork
+    from multiped_lite.logic import LogicNetwork
     from multiped_lite.robot import RobotSpec
     from multiped_lite.train import train
 
     env_kw, net_kw = ABLATIONS[name]
     spec = RobotSpec(pattern=pattern)
     env = make_env(sim, spec=spec, **{**KIT_ENV, **env_kw})
-    net = LogicNetwork(pattern, spec.n_levels, random_state=seed, **{**KIT_NET, **net_kw})
+    net = LogicNetwork(pattern, spec.n_levels, config=KIT.learner, random_state=seed, **net_kw)
     res = train(env, net, ticks, seed=seed, eval_every=50)
     env.close()
     final = res.greedy[-1][1]

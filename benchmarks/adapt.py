@@ -3,18 +3,20 @@
     python benchmarks/adapt.py [--seeds 10] [--first-seed 0] [--faults reverse:4,...]
                                [--methods spi,q-independent,evolution,evolution-restart]
                                [--at 1500] [--after 1500] [--baseline-factor 10]
-                               [--spi-config NAME=JSON ...] [--workers 2]
+                               [--spi-config NAME=JSON ...] [--workers 2 | --cluster ADDRESS]
                                [--out benchmarks/results/adapt]
 
 Every run learns on the healthy robot, the fault switches on after `at` ticks and learning
-continues for `after` ticks (`multiped_lite.adapt.run_method`). SPI gets `at` + `after`
+continues for `after` ticks (`multiped_lite.experiments.adaptation.run_method`, one
+`Experiment` per run from `experiments.benchmark.experiment_for`). SPI gets `at` + `after`
 ticks; the baselines `baseline-factor` times both (every simulated tick counts, as in
-`multiped_lite.benchmark`; they are measured `baseline-factor`/4 times less densely).
-Recovery (`multiped_lite.adapt.recovery_metrics`): the ticks from the fault until the
+`multiped_lite.experiments.benchmark`; they are measured `baseline-factor`/4 times less
+densely). The runs go to local processes or, with ``--cluster``, to a Dask scheduler
+(`experiments.fanout`). Recovery (`recovery_metrics`): the ticks from the fault until the
 greedy speed is back and stays at >= 85% of the faulty robot's oracle. Writes OUT.json
 (every run) and OUT.md (the table); ``--rescore`` re-measures the stored runs of OUT.json
 against the current oracles without re-running them. ``--spi-config name='{"window": 3000}'``
-adds an SPI row with those `LogicNetwork` parameters changed from the kit's.
+adds an SPI row with those learner options changed from the kit's.
 """
 
 from __future__ import annotations
@@ -23,24 +25,30 @@ import argparse
 import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 
 import numpy as np
 
-from multiped_lite.adapt import METHODS, recovery_metrics, run_method
 from multiped_lite.baselines.oracle import oracle
-from multiped_lite.experiment import VARIANTS, make_network  # imported before the workers fork
+from multiped_lite.config import KIT
+from multiped_lite.experiments.adaptation import METHODS, recovery_metrics, run_method
+from multiped_lite.experiments.benchmark import experiment_for
+from multiped_lite.experiments.fanout import executor
 from multiped_lite.robot import RobotSpec
 
 FAULTS = ("reverse:4", "stuck:4:0", "amplitude:4:0.5", "friction:0.3")
 WITHIN = 1000  # the issue's target: recovered within this many ticks of the fault
 
 
-def _job(name, method, overrides, sim, pattern, fault, at, ticks, seed, every):
-    row = run_method(method, sim, pattern, fault, at, ticks, seed, every, overrides)
+def _job(name: str, method: str, experiment) -> dict:
+    row = run_method(method, experiment)
     row["method"] = name
     return row
+
+
+def _curve(run: dict) -> list:
+    return run["greedy_curve"] if "greedy_curve" in run else run["curve"]  # (older files)
 
 
 def summarize(rows: list[dict]) -> list[dict]:
@@ -115,6 +123,23 @@ def markdown_table(summary: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _jobs(args, faults: list[str], configs: list[tuple]) -> list[tuple]:
+    """(name, method, experiment) of every run: each fault x config x seed."""
+    jobs = []
+    for fault in faults:
+        for name, method, overrides in configs:
+            k = 1 if method == "spi" else args.baseline_factor
+            every = args.eval_every if k == 1 else max(1, args.eval_every * k // 4)
+            at, ticks = args.at * k, (args.at + args.after) * k
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
+                exp = experiment_for(
+                    method, sim=args.sim, pattern=args.pattern, ticks=ticks, seed=seed,
+                    eval_every=every, faults={at: [fault]},
+                )  # fmt: skip
+                jobs.append((name, method, exp.replace(learner=overrides or {})))
+    return jobs
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim", default="lite")
@@ -128,7 +153,8 @@ def main(argv=None) -> None:
     ap.add_argument("--after", type=int, default=1500)
     ap.add_argument("--baseline-factor", type=int, default=10)
     ap.add_argument("--eval-every", type=int, default=50)
-    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--workers", type=int, default=None, help="default: min(2, CPUs)")
+    ap.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, tcp://host:8786")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt"))
     ap.add_argument("--rescore", action="store_true", help="re-measure OUT.json's runs only")
     args = ap.parse_args(argv)
@@ -149,21 +175,14 @@ def main(argv=None) -> None:
             ap.error(f"--spi-config {item!r}: not JSON: {e}")
     healthy = oracle(args.sim, spec).bl_per_s
     faulty = {f: oracle(args.sim, spec, faults=[f]).bl_per_s for f in faults}
-    jobs = []
-    for fault in faults:
-        for name, method, overrides in configs:
-            k = 1 if method == "spi" else args.baseline_factor
-            every = args.eval_every if k == 1 else max(1, args.eval_every * k // 4)
-            at, ticks = args.at * k, (args.at + args.after) * k
-            for seed in range(args.first_seed, args.first_seed + args.seeds):
-                jobs.append((name, method, overrides, args.sim, args.pattern, fault, at, ticks))
-                jobs[-1] += (seed, every)
+    jobs = _jobs(args, faults, configs)
     t0, rows = time.perf_counter(), []
-    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+    workers = args.workers or (None if args.cluster else min(2, os.cpu_count() or 1))
+    with executor(workers, args.cluster, len(jobs)) as pool:
         futures = [pool.submit(_job, *j) for j in jobs]
         for k, fut in enumerate(as_completed(futures), 1):
             r = fut.result()
-            r.update(recovery_metrics(r["curve"], r["at"], healthy, faulty[r["fault"]]))
+            r.update(recovery_metrics(_curve(r), r["at"], healthy, faulty[r["fault"]]))
             rows.append(r)
             print(
                 f"[{k}/{len(jobs)} {time.perf_counter() - t0:.0f}s] {r['fault']} {r['method']} "
@@ -184,7 +203,7 @@ def main(argv=None) -> None:
         "oracle_healthy_bl_per_s": healthy,
         "oracle_faulty_bl_per_s": faulty,
         "spi_configs": {n: o for n, m, o in configs if m == "spi"},
-        "kit": {"env": VARIANTS["kit"]["env"], "net": make_network(spec, "kit", 0).get_params()},
+        "kit": KIT.to_dict(),
         "wall_s": time.perf_counter() - t0,
         "summary": summary,
         "runs": rows,
@@ -231,7 +250,7 @@ def rescore(path: Path) -> None:
     )
     result["oracle_healthy_bl_per_s"], result["oracle_faulty_bl_per_s"] = healthy, faulty
     for r in result["runs"]:
-        r.update(recovery_metrics(r["curve"], r["at"], healthy, faulty[r["fault"]]))
+        r.update(recovery_metrics(_curve(r), r["at"], healthy, faulty[r["fault"]]))
     result["summary"] = summarize(result["runs"])
     write(result, path)
 

@@ -1,7 +1,8 @@
 """A reversed L motor in 3D, over seeds: the protocol of `tests/test_adapt_bullet.py`.
 
-    python benchmarks/adapt_bullet.py [--seeds 10] [--at 500] [--after 500]
-                                      [--fault reverse:4] [--out benchmarks/results/adapt-bullet]
+    python benchmarks/adapt_bullet.py [--seeds 10] [--at 500] [--after 500] [--fault reverse:4]
+                                      [--workers 1 | --cluster ADDRESS]
+                                      [--out benchmarks/results/adapt-bullet]
 
 Every seed learns on the healthy PyBullet robot for `at` ticks, module 4's motor is reversed
 and learning continues for `after` ticks, once with the kit (a module that stops following
@@ -21,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from multiped_lite import RobotSpec, make_env
-from multiped_lite.adapt import adapt
+from multiped_lite.config import KIT, Experiment
+from multiped_lite.experiments import adapt, executor
 from multiped_lite.faults import check_faults
 from multiped_lite.gaits import gait_table
 from multiped_lite.policy import TablePolicy, evaluate
@@ -46,6 +48,18 @@ def targets(spec: RobotSpec, fault: str) -> tuple[float, float]:
     return healthy.bl_per_s, faulty.bl_per_s
 
 
+KEEP = (
+    "seed", "fraction_before", "fraction_after", "recovery_ticks", "recovery_ticks_to_before",
+    "specific_rules_for_fault_module", "specific_rules_elsewhere", "kept_apart", "greedy_curve",
+)  # fmt: skip
+
+
+def run(name: str, experiment: Experiment, healthy: float, faulty: float) -> dict:
+    """One adaptation run of config `name`, the fields of the table."""
+    s = adapt(config=experiment, out=None, healthy_bl_per_s=healthy, faulty_bl_per_s=faulty)
+    return {"config": name, **{k: s[k] for k in KEEP}}
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
@@ -53,37 +67,30 @@ def main(argv=None) -> None:
     ap.add_argument("--at", type=int, default=500)
     ap.add_argument("--after", type=int, default=500)
     ap.add_argument("--fault", default="reverse:4")
+    ap.add_argument("--workers", type=int, default=1, help="local processes (3D runs are slow)")
+    ap.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, tcp://host:8786")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt-bullet"))
     args = ap.parse_args(argv)
     spec = RobotSpec()
     healthy, faulty = targets(spec, args.fault)
     t0, runs = time.perf_counter(), []
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    for name, overrides in CONFIGS.items():
-        for seed in seeds:
-            s = adapt(
-                "bullet",
-                fault=args.fault,
-                at=args.at,
-                ticks=args.at + args.after,
-                seed=seed,
-                out=None,
-                eval_every=100,
-                healthy_bl_per_s=healthy,
-                faulty_bl_per_s=faulty,
-                net_overrides=overrides,
-            )
-            keep = (
-                "seed", "fraction_before", "fraction_after", "recovery_ticks",
-                "recovery_ticks_to_before", "specific_rules_for_fault_module",
-                "specific_rules_elsewhere", "kept_apart", "greedy_curve",
-            )  # fmt: skip
-            runs.append({"config": name, **{k: s[k] for k in keep}})
+    base = KIT.replace(sim="bullet", ticks=args.at + args.after, eval_every=100)
+    base = base.replace(faults={args.at: [args.fault]})
+    jobs = [
+        (name, base.replace(seed=seed, learner=overrides), healthy, faulty)
+        for name, overrides in CONFIGS.items()
+        for seed in seeds
+    ]
+    workers = None if args.cluster else args.workers
+    with executor(workers, args.cluster, len(jobs)) as pool:
+        for r in pool.map(run, *zip(*jobs, strict=True)):
+            runs.append(r)
             print(
-                f"[{time.perf_counter() - t0:.0f}s] {name} seed {seed}: after "
-                f"{s['fraction_after']:.2f}, recovery {s['recovery_ticks']}, rules for the "
-                f"faulty module {s['specific_rules_for_fault_module']}, elsewhere "
-                f"{s['specific_rules_elsewhere']}",
+                f"[{time.perf_counter() - t0:.0f}s] {r['config']} seed {r['seed']}: after "
+                f"{r['fraction_after']:.2f}, recovery {r['recovery_ticks']}, rules for the "
+                f"faulty module {r['specific_rules_for_fault_module']}, elsewhere "
+                f"{r['specific_rules_elsewhere']}",
                 flush=True,
             )
     rows = []

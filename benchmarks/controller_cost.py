@@ -3,7 +3,7 @@
     python benchmarks/controller_cost.py [--seeds 3] [--ticks 1500] [--sizes 6,12,24]
         [--paths incremental,from_scratch] [--out benchmarks/results/controller_cost.json]
 
-Trains the kit learner (``make_network(spec, "kit", seed)``) online on the lite simulator
+Trains the kit learner (``build(KIT.replace(pattern=..., seed=...))``) online on the lite simulator
 for 6, 12 and 24 modules (patterns ``"SLSLSL"``, ``"SL" * 6``, ``"SL" * 12``) and reports,
 per size, the median over seeds of the controller's milliseconds per tick (decisions and
 rule updates, as `train` measures them; the simulator not counted), of the SPI search per
@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 import scipy
 
-from multiped_lite.env import make_env
-from multiped_lite.experiment import VARIANTS, make_network
+from multiped_lite.config import KIT
+from multiped_lite.experiments import build
 from multiped_lite.robot import RobotSpec
 from multiped_lite.train import train
 
@@ -41,16 +41,14 @@ PATHS = ("incremental", "from_scratch")
 
 def run(pattern: str, seed: int, ticks: int, path: str) -> dict:
     """One training run; controller, search and decision times."""
-    spec = RobotSpec(pattern=pattern)
-    env = make_env("lite", spec=spec, **VARIANTS["kit"]["env"])
-    net = make_network(spec, "kit", seed)
+    env, net = build(KIT.replace(pattern=pattern, seed=seed))
     net.search_.incremental = path == "incremental"
     spent = {"fit": 0.0, "fits": 0, "act": 0.0}
     fit, act = net.search_.fit, net.act
 
-    def timed_fit(experience):
+    def timed_fit(experience, **options):
         t = time.perf_counter()
-        out = fit(experience)
+        out = fit(experience, **options)
         spent["fit"] += time.perf_counter() - t
         spent["fits"] += 1
         return out

@@ -145,7 +145,7 @@ def load_runs(out: Path) -> tuple[list[dict], dict]:
     runs, orc = [], {}
     for f in sorted(out.rglob("benchmark.json")):
         b = json.loads(f.read_text())
-        runs += b["runs"]
+        runs += [{"curve": r.get("greedy_curve"), **r} for r in b["runs"]]  # (older: "curve")
         orc.update(b["oracles"])
     return runs, orc
 

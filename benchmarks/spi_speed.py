@@ -23,8 +23,7 @@ from pathlib import Path
 import numpy as np
 import scipy
 
-from multiped_lite.logic import SPISearch, Vocabulary
-from multiped_lite.logic.neuron import LogicNetwork
+from multiped_lite.logic import LogicNetwork, SPISearch, Vocabulary
 from multiped_lite.logic.synthetic import random_experience
 
 PATTERN = "SLSLSL"

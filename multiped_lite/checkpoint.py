@@ -1,102 +1,74 @@
 """Checkpoints of online training: save at any tick, resume bitwise as if uninterrupted.
 
 A checkpoint is one ``.npz`` file (numpy arrays, never pickle) holding a JSON header — the
-simulator, robot spec, environment options, seed, tick, the controller's class, parameters
-and state — and the arrays: the run's history so far and the controller's arrays. The
-physics is not serialized: on resume the environment is rebuilt from the seed and the
-recorded actions are replayed (both simulators are bitwise deterministic); the replay is
-checked against the recorded inputs, so a simulator that does not reproduce the run is
-reported instead of silently diverging. A fault schedule (``train(..., faults_at=...)``) is
-recorded with the run and re-applied at the same ticks during the replay and after it.
+simulator, robot spec, environment options, seed, tick, the controller's class (its import
+path, ``module:Class``), parameters and state, and the run's configuration if it had one —
+and the arrays: the run's history so far and the controller's arrays. The physics is not
+serialized: on resume the environment is rebuilt from the seed and the recorded actions are
+replayed (both simulators are bitwise deterministic); the replay is checked against the
+recorded inputs, so a simulator that does not reproduce the run is reported instead of
+silently diverging. A fault schedule (``train(..., faults_at=...)``) is recorded with the
+run and re-applied at the same ticks during the replay and after it.
+
+The training loop writes checkpoints (`multiped_lite.train.save_checkpoint`); this module
+reads them (`read_checkpoint`, `checkpoint_config`) and continues them (`resume`). The
+controller is rebuilt through `multiped_lite.controller.controller_class`, which loads
+only the package's own checkpointable classes. Version 1 files (the controller named by
+its bare class name, no config) still load.
 """
 
 from __future__ import annotations
 
-import contextlib
-import importlib
-import json
 import os
 from pathlib import Path
 
 import numpy as np
 
-from multiped_lite.files import atomic_write
-from multiped_lite.limits import check_int, check_seed, check_ticks
+from multiped_lite.config import Experiment
+from multiped_lite.controller import controller_class
+from multiped_lite.files import check_target
+from multiped_lite.limits import check_choice, check_int, check_seed, check_ticks
 from multiped_lite.logic.formats import FormatError, npz_load, npz_shapes, parse_json
+from multiped_lite.robot import RobotSpec
+from multiped_lite.train import (
+    CHECKPOINT_KIND,
+    CHECKPOINT_VERSION,
+    TrainResult,
+    _Loop,
+    check_config,
+    check_schedule,
+    save_checkpoint,
+)
 
-KIND = "multiped-lite-checkpoint"
-VERSION = 1
+__all__ = [
+    "CheckpointError",
+    "checkpoint_config",
+    "read_checkpoint",
+    "resume",
+    "save_checkpoint",
+]
 
-CONTROLLERS = {
-    "LogicNetwork": "multiped_lite.logic.neuron",
-    "QLearning": "multiped_lite.baselines.qlearning",
-    "HillClimb": "multiped_lite.baselines.hillclimb",
-    "RandomPolicy": "multiped_lite.baselines.simple",
+KIND, VERSION = CHECKPOINT_KIND, CHECKPOINT_VERSION
+READS = (1, VERSION)
+"""The versions this reader takes."""
+
+V1_CLASSES = {
+    "LogicNetwork": "multiped_lite.logic:LogicNetwork",
+    "QLearning": "multiped_lite.baselines.qlearning:QLearning",
+    "HillClimb": "multiped_lite.baselines.hillclimb:HillClimb",
+    "RandomPolicy": "multiped_lite.baselines.simple:RandomPolicy",
 }
+"""Version 1 files named the controller by its class name, one of these."""
 
 
 class CheckpointError(ValueError):
     """A checkpoint file that cannot be used, and why."""
 
 
-def _plain(value):
-    """numpy scalars (a parameter given as np.int64 / np.float32) as their Python value."""
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} {value!r} cannot be written to a checkpoint")
-
-
-def save_checkpoint(path: str | os.PathLike, loop, tick: int) -> Path:
-    """Write the state of a training loop after `tick` ticks (atomically: a killed or
-    failing write leaves the previous checkpoint as it was)."""
-    ctl = loop.controller
-    name = type(ctl).__name__
-    if name not in CONTROLLERS or not hasattr(ctl, "state_dict"):
-        raise TypeError(f"{name} cannot be checkpointed (known: {', '.join(CONTROLLERS)})")
-    res, base = loop.res, loop.env.unwrapped
-    state, arrays = ctl.state_dict()
-    header = {
-        "kind": KIND,
-        "version": VERSION,
-        "sim": base.sim_name,
-        "spec": base.robot.to_dict(),
-        "env_options": base.options,
-        "seed": res.seed,
-        "tick": int(tick),
-        "total_ticks": res.ticks,
-        "eval_every": loop.eval_every,
-        "checkpoint_every": loop.ckpt_every,
-        "faults_at": {str(t): f for t, f in res.faults_at.items()},
-        "controller": {"class": name, "params": ctl.get_params(), "state": state},
-        "cycles": res.cycles,
-        "greedy": res.greedy,
-        "controller_s": res.controller_s,
-        "sim_s": res.sim_s,
-    }
-    try:
-        text = json.dumps(header, allow_nan=False, default=_plain)
-    except (ValueError, TypeError) as e:  # a NaN/infinity or an object: not readable back
-        raise ValueError(f"{path}: cannot checkpoint tick {tick}: {e}") from None
-    data = {
-        "header": np.array(text),
-        "obs": res.obs[:tick],
-        "actions": res.actions[:tick],
-        "progress_m": res.progress_m[:tick],
-        "forward_m": res.forward_m[:tick],
-    }
-    for k, v in arrays.items():
-        data[f"ctl.{k}"] = np.asarray(v)
-    path = Path(path)
-    with contextlib.suppress(OSError):  # the temporary of versions before atomic_write
-        path.with_name(path.name + ".tmp").unlink()
-    with atomic_write(path, "wb") as f:
-        np.savez(f, **data)
-    return path
-
-
 def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
     """Header and arrays of a checkpoint; a broken or foreign file raises CheckpointError
-    naming what is wrong. Everything is checked before the history is loaded."""
+    naming what is wrong. Everything is checked before the history is loaded. (A version 1
+    header's controller class comes back as its import path, as version 2 writes it.)"""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
@@ -123,14 +95,13 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
 def _check_header(path: Path, header, shapes: dict) -> None:
     """Every field of a checkpoint header present and typed, and the arrays it implies
     (checked on `shapes`, name -> (shape, dtype), before they are loaded)."""
-    from multiped_lite.robot import RobotSpec
-    from multiped_lite.train import check_schedule
-
     if not isinstance(header, dict) or header.get("kind") != KIND:
         raise CheckpointError(f"{path} is not a multiped-lite checkpoint")
-    if header.get("version") != VERSION:
+    version = header.get("version")
+    if isinstance(version, bool) or version not in READS:
         raise CheckpointError(
-            f"{path} is checkpoint version {header.get('version')}; this version reads {VERSION}"
+            f"{path} is checkpoint version {version}; this version reads "
+            + ", ".join(map(str, READS))
         )
     missing = [k for k in _FIELDS if k not in header]
     if missing:
@@ -166,7 +137,9 @@ def _check_header(path: Path, header, shapes: dict) -> None:
         field = "faults_at"
         check_schedule(header["faults_at"] or {}, spec, total)
         field = "controller"
-        _check_controller(header["controller"], spec)
+        _check_controller(header["controller"], spec, version)
+        field = "config"
+        _check_config(header.get("config"), header, spec, total)
     except (TypeError, ValueError) as e:
         if isinstance(e, CheckpointError):
             raise
@@ -210,11 +183,13 @@ def _is_curve(greedy) -> bool:
     )
 
 
-def _check_controller(cinfo: dict, spec) -> None:
-    """The controller's class known, its params and state mappings, of this robot."""
+def _check_controller(cinfo: dict, spec, version: int) -> None:
+    """The controller's class loadable, its params and state mappings, of this robot."""
     name = cinfo.get("class")
-    if name not in CONTROLLERS:
-        raise ValueError(f"class={name!r} is not one of {', '.join(CONTROLLERS)}")
+    if version == 1:  # (a bare class name)
+        check_choice(name, "class", tuple(V1_CLASSES), " (of a version 1 checkpoint)")
+        name = cinfo["class"] = V1_CLASSES[name]
+    controller_class(name)
     for key in ("params", "state"):
         if not isinstance(cinfo.get(key), dict):
             raise TypeError(f"{key}={cinfo.get(key)!r} must be a mapping")
@@ -225,6 +200,25 @@ def _check_controller(cinfo: dict, spec) -> None:
             f"params of robot {robot[0]!r} with {robot[1]} levels do not fit the checkpoint's "
             f"robot {spec.pattern!r} with {spec.n_levels} levels"
         )
+
+
+def _check_config(config, header: dict, spec: RobotSpec, total: int) -> None:
+    """No config (version 1, or a run without one), or an `Experiment` of this run."""
+    if config is not None:
+        exp = Experiment.from_dict(config, "config")
+        check_config(exp, header["sim"], spec, header["env_options"], total, header["seed"])
+
+
+def checkpoint_config(path: str | os.PathLike) -> Experiment | None:
+    """The configuration (`multiped_lite.config.Experiment`) the checkpointed run was made
+    from, or None (a run without one, or a version 1 file); a bad file: CheckpointError."""
+    header, _ = read_checkpoint(path)
+    return _config(header)
+
+
+def _config(header: dict) -> Experiment | None:
+    config = header.get("config")
+    return None if config is None else Experiment.from_dict(config, "config")
 
 
 def resume(
@@ -241,10 +235,7 @@ def resume(
     the interval of the run that wrote `path`) to `checkpoint_path` (default: `path`); both
     are checked before the replay.
     """
-    from multiped_lite.env import make_env
-    from multiped_lite.files import check_target
-    from multiped_lite.robot import RobotSpec
-    from multiped_lite.train import TrainResult, _Loop, check_schedule
+    from multiped_lite.env import make_env  # (looked up now: tests trap it)
 
     check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
     header, arrays = read_checkpoint(path)
@@ -259,7 +250,7 @@ def resume(
         env = make_env(header["sim"], spec=spec, **header["env_options"])
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: bad checkpoint field 'sim' or 'env_options': {e}") from None
-    cls = getattr(importlib.import_module(CONTROLLERS[cinfo["class"]]), cinfo["class"])
+    cls = controller_class(cinfo["class"])
     ctl_arrays = {k[4:]: v for k, v in arrays.items() if k.startswith("ctl.")}
     field = "controller.params"
     try:
@@ -286,6 +277,7 @@ def resume(
         tick_s=spec.tick_s,
         body_length_m=spec.body_length_m,
         faults_at=schedule,
+        config=_config(header),
     )
     for k in ("obs", "actions", "progress_m", "forward_m"):
         getattr(res, k)[:tick] = arrays[k]

@@ -2,11 +2,21 @@
 
     multiped-lite walk --sim bullet --gait walk --cycles 10 [--pattern SLSLSL] [--seed N]
                        [--gif PATH] [--json]
-    multiped-lite reproduce [--sim lite|bullet] [--pattern SLSLSL] [--ticks N] [--seed N]
-                            [--variant kit|paper] [--out DIR]
+    multiped-lite reproduce [--config FILE | --variant kit|paper] [--sim lite|bullet]
+                            [--pattern SLSLSL] [--ticks N] [--seed N] [--out DIR] [--no-gif]
+    multiped-lite adapt [--config FILE | --variant kit|paper] [--sim ..] [--pattern ..]
+                        [--fault reverse:4] [--at TICK] [--ticks N] [--seed N] [--out DIR]
     multiped-lite benchmark [--sims ..] [--methods ..] [--patterns ..] [--seeds N] [--out DIR]
-    multiped-lite adapt [--sim lite|bullet] [--pattern SLSLSL] [--fault reverse:4] [--at TICK]
-                        [--ticks N] [--seed N] [--out DIR]
+                            [--workers N | --cluster ADDRESS] [--merge]
+    multiped-lite config [kit|paper|FILE] [--sim ..] [--pattern ..] [--ticks N] [--seed N]
+                         [--fault F --at TICK] [--set NAME=VALUE ...] [--out FILE]
+
+A run of ``reproduce`` or ``adapt`` is one configuration (`multiped_lite.config.Experiment`):
+the ``--config`` file's (one written by ``config``, or a run's ``summary.json``), else the
+``--variant`` preset; the flags given change it. ``config`` prints such a file (or writes it
+to ``--out``): a preset or a file with the flags and ``--set`` options applied.
+``benchmark --cluster tcp://host:8786`` sends its runs to a Dask scheduler (the extra
+``pip install 'multiped-lite[cluster]'``) instead of local processes.
 
 Every argument is checked before any work starts: seeds in 0..2^32-1, run lengths within
 `multiped_lite.limits.max_ticks` (also the baselines' ``--ticks x --baseline-factor`` and
@@ -28,6 +38,7 @@ Ctrl-C exits 130.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -87,7 +98,6 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     from multiped_lite import __version__
-    from multiped_lite.benchmark import METHODS
 
     ap = _Parser(prog="multiped-lite", description="Multiped robot with logic neurons.")
     ap.add_argument("--version", action="version", version=f"multiped-lite {__version__}")
@@ -101,35 +111,55 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--gif", type=_path, default=None, help="write an animation of the walk")
     w.add_argument("--json", action="store_true", help="print one JSON object")
     r = sub.add_parser("reproduce", help="the paper's experiment: logic neurons learn to walk")
-    r.add_argument("--sim", default="lite", help="simulator: lite (2.5D, fast) or bullet (3D)")
-    r.add_argument("--pattern", default="SLSLSL", help="module types front to back")
-    r.add_argument("--ticks", type=_positive_int, default=1500, help="training ticks")
-    r.add_argument("--seed", type=_int, default=0, help="seed of the run")
-    r.add_argument("--variant", default="kit", help="kit (what learns) or paper (literal)")
+    _run_flags(r, "training ticks (default 1500)")
     r.add_argument("--out", type=_path, default=Path("out/reproduce"), help="output folder")
     r.add_argument("--no-gif", action="store_true", help="skip the animation")
     b = sub.add_parser("benchmark", help="methods x seeds x robots, in parallel")
     b.add_argument("--sims", default="lite", help="comma-separated: lite,bullet")
-    b.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods")
+    b.add_argument("--methods", help="comma-separated methods (default: all of them)")
     b.add_argument("--patterns", default="SLSLSL", help="comma-separated robots")
     b.add_argument("--seeds", type=_positive_int, default=10, help="seeds per method and robot")
     b.add_argument("--ticks", type=_positive_int, default=1500, help="SPI's training ticks")
     b.add_argument("--baseline-factor", type=_positive_int, default=20, help="baselines' budget")
     b.add_argument("--workers", type=_positive_int, default=None, help="parallel processes")
+    b.add_argument("--cluster", metavar="ADDRESS", help="run on a Dask scheduler, tcp://host:8786")
     b.add_argument("--out", type=_path, default=Path("out/benchmark"), help="output folder")
     b.add_argument(
         "--merge", action="store_true", help="add these runs to the benchmark.json in --out"
     )
     a = sub.add_parser("adapt", help="learn, break a module during the run, measure recovery")
-    a.add_argument("--sim", default="lite", help="simulator: lite (2.5D, fast) or bullet (3D)")
-    a.add_argument("--pattern", default="SLSLSL", help="module types front to back")
-    a.add_argument("--fault", default="reverse:4", help="e.g. reverse:4, stuck:3:0, friction:0.3")
-    a.add_argument("--at", type=_int, default=1500, help="the fault acts after this tick")
-    a.add_argument("--ticks", type=_positive_int, default=3000, help="training ticks in all")
-    a.add_argument("--seed", type=_int, default=0, help="seed of the run")
-    a.add_argument("--variant", default="kit", help="kit (what learns) or paper (literal)")
+    _run_flags(a, "training ticks in all (default 3000)")
+    _fault_flags(a)
     a.add_argument("--out", type=_path, default=Path("out/adapt"), help="output folder")
+    c = sub.add_parser("config", help="print (or --out: save) a configuration for --config")
+    c.add_argument("source", nargs="?", default="kit", help="kit, paper or a configuration file")
+    _run_flags(c, "training ticks", config=False)
+    _fault_flags(c)
+    c.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an env or learner option, e.g. alpha=0.1 or exploration=type (repeatable)",
+    )
+    c.add_argument("--out", type=_path, default=None, help="write the file here")
     return ap
+
+
+def _run_flags(p: argparse.ArgumentParser, ticks_help: str, config: bool = True) -> None:
+    """The flags of one run; not given (None): from --config, else from the --variant preset."""
+    p.add_argument("--sim", help="simulator: lite (2.5D, fast; default) or bullet (3D)")
+    p.add_argument("--pattern", help="module types front to back (default SLSLSL)")
+    p.add_argument("--ticks", type=_positive_int, help=ticks_help)
+    p.add_argument("--seed", type=_int, help="seed of the run (default 0)")
+    if config:
+        p.add_argument("--variant", help="kit (what learns; default) or paper (literal)")
+        p.add_argument("--config", type=_path, help="a configuration file or a run's summary.json")
+
+
+def _fault_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fault", help="e.g. reverse:4 (default), stuck:3:0, friction:0.3")
+    p.add_argument("--at", type=_int, help="the fault acts after this tick (default 1500)")
 
 
 # --- checks at the edge: each raises CliError (or the package's ValueError) naming the value
@@ -206,42 +236,90 @@ def _check_cycles(cycles: int, gait, spec, gif: bool) -> None:
         )
 
 
+# --- one run's configuration: --config (or the --variant preset) and the flags given
+
+
+def _base(args: argparse.Namespace):
+    """The experiment a command starts from: the --config file's, else the --variant preset."""
+    from multiped_lite.config import preset, read_config
+
+    if args.config is None:
+        return preset("kit" if args.variant is None else args.variant)
+    if args.variant is not None:
+        raise CliError(
+            f"--variant {args.variant} and --config {args.config}: give one of them "
+            "(a configuration names its variant)"
+        )
+    return read_config(args.config)
+
+
+def _fields(args: argparse.Namespace, base) -> dict:
+    """The fields of `base` the flags given change, each checked and named by its flag."""
+    from multiped_lite.env import check_simulator
+
+    fields = {}
+    if args.sim is not None:
+        fields["sim"] = check_simulator(args.sim)
+    if args.pattern is not None:
+        fields["pattern"] = _spec(args.pattern).pattern
+    spec = _spec(fields.get("pattern", base.pattern))
+    if args.seed is not None:
+        fields["seed"] = check_seed(args.seed, "--seed")
+    if args.ticks is not None:
+        fields["ticks"] = check_ticks(args.ticks, spec.n_modules, "--ticks")
+    return fields
+
+
+def _schedule(args: argparse.Namespace, base, spec, ticks: int) -> tuple:
+    """The fault schedule of --fault and --at: what is not given comes from `base`'s first
+    fault (a --config's), else reverse:4 after tick 1500; neither given: `base`'s."""
+    from multiped_lite.experiments.adaptation import DEFAULT_AT, DEFAULT_FAULT
+    from multiped_lite.faults import check_faults
+
+    old = next(((t, ",".join(fs)) for t, fs in base.faults if fs), None)
+    if args.fault is None and args.at is None and old is not None:
+        return base.faults
+    if args.fault is None and args.at is None and getattr(args, "config", None) is not None:
+        raise CliError(f"--config {args.config} has no fault: give --fault and --at")
+    at = args.at if args.at is not None else (old or (DEFAULT_AT,))[0]
+    fault = args.fault if args.fault is not None else (old or (0, DEFAULT_FAULT))[1]
+    check_int(at, "--at", 0, ticks - 1)
+    try:
+        faults = check_faults(fault, spec)
+    except ValueError as e:
+        raise CliError(f"--fault: {e}") from None
+    if not faults:
+        raise CliError(f"--fault {fault!r} is empty: give a fault such as reverse:4")
+    return ((at, tuple(str(f) for f in faults)),)
+
+
+def _adapt_experiment(args: argparse.Namespace):
+    """The experiment of `adapt`'s flags: its schedule is one fault."""
+    from multiped_lite.experiments.adaptation import DEFAULT_TICKS
+
+    base = _base(args)
+    fields = _fields(args, base)
+    if args.config is None and args.ticks is None:
+        fields["ticks"] = DEFAULT_TICKS
+    spec = _spec(fields.get("pattern", base.pattern))
+    fields["faults"] = _schedule(args, base, spec, fields.get("ticks", base.ticks))
+    return base.replace(**fields)
+
+
 # --- the commands
 
 
 def cmd_adapt(args: argparse.Namespace) -> int:
-    from multiped_lite.adapt import ARTEFACTS, adapt
-    from multiped_lite.env import check_simulator
-    from multiped_lite.experiment import check_variant
-    from multiped_lite.faults import check_faults
+    from multiped_lite.experiments.adaptation import ARTEFACTS, adapt
 
-    check_simulator(args.sim)
-    check_variant(args.variant)
-    spec = _spec(args.pattern)
-    check_seed(args.seed, "--seed")
-    check_ticks(args.ticks, spec.n_modules, "--ticks")
-    check_int(args.at, "--at", 0, args.ticks - 1)
-    try:
-        faults = check_faults(args.fault, spec)
-    except ValueError as e:
-        raise CliError(f"--fault: {e}") from None
-    if not faults:
-        raise CliError(f"--fault {args.fault!r} is empty: give a fault such as reverse:4")
+    exp = _adapt_experiment(args)
     _out_folder(args.out, ARTEFACTS)
+    at, fault = exp.faults[0][0], ",".join(exp.faults[0][1])
     print(
-        f"adapting on {args.sim} ({spec.pattern}, fault {args.fault} after tick {args.at} of "
-        f"{args.ticks}, seed {args.seed}) ..."
+        f"adapting on {exp.sim} ({exp.pattern}, fault {fault} after tick {at} of "
+        f"{exp.ticks}, seed {exp.seed}) ..."
     )
-    s = adapt(
-        args.sim,
-        spec.pattern,
-        faults,
-        args.at,
-        args.ticks,
-        args.seed,
-        variant=args.variant,
-        out=args.out,
-    )
+    s = adapt(config=exp, out=args.out)
 
     def pct(x):
         return "n/a" if x is None else f"{x:.0%}"
@@ -265,31 +343,31 @@ def cmd_adapt(args: argparse.Namespace) -> int:
         for a in s["kept_apart"]
     )
     print(f"kept apart from its type: {apart or 'none'}")
-    print(f"wrote {args.out}/ (summary.json, adaptation.png, rules.md)")
+    print(f"wrote {args.out}/ (summary.json, adaptation.png, rules.md, rules.json)")
     return 0
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from multiped_lite.benchmark import ARTEFACTS, METHODS, markdown_table, plan_jobs, run_benchmark
     from multiped_lite.env import SIMULATORS
+    from multiped_lite.experiments import benchmark as bench
 
     sims = _names(args.sims, "--sims", SIMULATORS)
-    methods = _names(args.methods, "--methods", METHODS)
+    given = ",".join(bench.METHODS) if args.methods is None else args.methods
+    methods = _names(given, "--methods", bench.METHODS)
     patterns = _names(args.patterns, "--patterns")
     n_modules = max(_spec(p, "--patterns").n_modules for p in patterns)
     check_int(args.seeds, "--seeds", 1, MAX_BENCHMARK_SEEDS)
     check_ticks(args.ticks, n_modules, "--ticks")
-    if any(not m.startswith("spi") for m in methods):  # the baselines' budget
+    if any(m not in bench.SPI_PRESETS for m in methods):  # the baselines' budget
         budget = f"--ticks {args.ticks} x --baseline-factor {args.baseline_factor}"
         check_ticks(args.ticks * args.baseline_factor, n_modules, budget)
     check_int(args.workers, "--workers", 1, 4 * (os.cpu_count() or 1), none_ok=True)
-    plan_jobs(sims, methods, patterns, args.seeds, args.ticks, args.baseline_factor)  # not empty
+    _check_cluster(args.cluster, args.workers)
+    bench.plan_jobs(sims, methods, patterns, args.seeds, args.ticks, args.baseline_factor)
     if args.merge:
-        from multiped_lite.benchmark import previous_result
-
-        previous_result(args.out, args.ticks, args.baseline_factor)  # before the runs
-    _out_folder(args.out, ARTEFACTS)
-    result = run_benchmark(
+        bench.previous_result(args.out, args.ticks, args.baseline_factor)  # before the runs
+    _out_folder(args.out, bench.ARTEFACTS)
+    result = bench.run_benchmark(
         sims,
         methods,
         patterns,
@@ -299,36 +377,37 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         workers=args.workers,
         out=args.out,
         merge=args.merge,
+        cluster=args.cluster,
     )
-
-    print(markdown_table(result["summary"]), end="")
+    print(bench.markdown_table(result["summary"]), end="")
     for s in result["skipped"]:
         print(f"skipped: {s}")
     print(f"wrote {args.out}/ (benchmark.json, benchmark.md, benchmark.png)")
     return 0
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    from multiped_lite.env import check_simulator
-    from multiped_lite.experiment import ARTEFACTS, check_variant, reproduce
+def _check_cluster(cluster: str | None, workers: int | None) -> None:
+    """--cluster: an address, without --workers, and dask.distributed installed."""
+    if cluster is None:
+        return
+    if workers is not None:
+        raise CliError(f"--workers {workers} and --cluster: give one (the cluster has workers)")
+    if not cluster.strip():
+        raise CliError(f"--cluster {cluster!r} is not an address: give e.g. tcp://host:8786")
+    from multiped_lite.experiments.fanout import require_distributed
 
-    check_simulator(args.sim)
-    check_variant(args.variant)
-    spec = _spec(args.pattern)
-    check_seed(args.seed, "--seed")
-    check_ticks(args.ticks, spec.n_modules, "--ticks")
+    require_distributed("--cluster")
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from multiped_lite.experiments.reproduction import ARTEFACTS, reproduce
+
+    base = _base(args)
+    exp = base.replace(**_fields(args, base))
     _out_folder(args.out, ARTEFACTS)
-    print(f"reproducing on {args.sim} ({args.pattern}, {args.ticks} ticks, seed {args.seed}) ...")
+    print(f"reproducing on {exp.sim} ({exp.pattern}, {exp.ticks} ticks, seed {exp.seed}) ...")
     started = time.time()
-    s = reproduce(
-        args.sim,
-        args.pattern,
-        args.ticks,
-        args.seed,
-        variant=args.variant,
-        out=args.out,
-        animate=not args.no_gif,
-    )
+    s = reproduce(config=exp, out=args.out, animate=not args.no_gif)
     frac = s["fraction_of_oracle"]
     print(
         f"oracle {s['oracle_bl_per_s']:.4f} BL/s; learned (greedy) {s['final_bl_per_s']:.4f} BL/s"
@@ -346,6 +425,55 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         p.name for p in Path(args.out).iterdir() if p.is_file() and p.stat().st_mtime >= started
     )
     print(f"wrote {args.out}/ ({', '.join(files)})")
+    return 0
+
+
+def _source(source: str):
+    """The experiment `config` starts from: a preset by name, or a configuration file."""
+    from multiped_lite.config import PRESETS, read_config
+
+    if source in PRESETS:
+        return PRESETS[source]
+    if not Path(source).exists():
+        raise CliError(f"config {source!r} is neither a preset ({', '.join(PRESETS)}) nor a file")
+    return read_config(source)
+
+
+def _options(items: list[str]) -> tuple[dict, dict]:
+    """--set NAME=VALUE items as (env options, learner options); VALUE is JSON or a word."""
+    from multiped_lite.config import EnvConfig
+
+    env_names = {f.name for f in dataclasses.fields(EnvConfig)}
+    env, learner = {}, {}
+    for item in items:
+        name, eq, text = item.partition("=")
+        if not eq or not name:
+            raise CliError(f"--set {item!r}: write NAME=VALUE, e.g. alpha=0.1")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text  # a word, e.g. exploration=type
+        (env if name in env_names else learner)[name] = value
+    return env, learner
+
+
+def cmd_config(args: argparse.Namespace) -> int:
+    from multiped_lite.config import config_text, write_config
+    from multiped_lite.files import check_target
+
+    base = _source(args.source)
+    fields = _fields(args, base)
+    if args.fault is not None or args.at is not None:
+        spec = _spec(fields.get("pattern", base.pattern))
+        fields["faults"] = _schedule(args, base, spec, fields.get("ticks", base.ticks))
+    env, learner = _options(args.set)
+    exp = base.replace(**fields, env=env, learner=learner)
+    if args.out is None:
+        print(config_text(exp), end="")
+        return 0
+    check_target(args.out, "--out")
+    write_config(args.out, exp)
+    print(f"wrote {args.out}")
     return 0
 
 
@@ -393,6 +521,7 @@ COMMANDS = {
     "reproduce": cmd_reproduce,
     "benchmark": cmd_benchmark,
     "adapt": cmd_adapt,
+    "config": cmd_config,
 }
 
 

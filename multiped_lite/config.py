@@ -54,6 +54,7 @@ __all__ = [
     "PAPER",
     "PRESETS",
     "SIMULATORS",
+    "config_text",
     "preset",
     "read_config",
     "write_config",
@@ -158,6 +159,15 @@ class Experiment:
         out["faults"] = {str(t): list(f) for t, f in self.faults}
         return out
 
+    def learner_changes(self) -> dict:
+        """The flat learner options that differ from its variant's preset (``{}`` for a
+        preset as it is, or when the variant names no preset)."""
+        base = PRESETS.get(self.variant)
+        if base is None:
+            return {}
+        ours, theirs = self.learner.options(), base.learner.options()
+        return {k: v for k, v in ours.items() if v != theirs[k]}
+
     @classmethod
     def from_dict(cls, data: Any, where: str = "experiment") -> Experiment:
         """The experiment of :meth:`to_dict` data (missing fields: the defaults); an
@@ -210,13 +220,18 @@ def preset(name: str) -> Experiment:
     return PRESETS[check_choice(name, "variant", tuple(PRESETS))]
 
 
+def config_text(experiment: Experiment) -> str:
+    """`experiment` as the JSON text of a configuration file."""
+    doc = {"format": CONFIG_FORMAT, "version": CONFIG_VERSION, **experiment.to_dict()}
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
 def write_config(path: str | os.PathLike, experiment: Experiment) -> Path:
     """Save `experiment` as a JSON file (atomically) that :func:`read_config` reads."""
     from multiped_lite.files import write_text
 
-    doc = {"format": CONFIG_FORMAT, "version": CONFIG_VERSION, **experiment.to_dict()}
     path = Path(path)
-    write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    write_text(path, config_text(experiment))
     return path
 
 

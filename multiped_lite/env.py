@@ -43,7 +43,7 @@ import numpy as np
 from gymnasium import spaces
 
 from multiped_lite.faults import Fault, FaultsLike, check_faults
-from multiped_lite.limits import check_int, check_seed
+from multiped_lite.limits import check_choice, check_int, check_seed
 from multiped_lite.reward import StepCycleReward
 from multiped_lite.robot import RobotSpec
 from multiped_lite.sim.base import Simulator, check_image_size
@@ -53,9 +53,7 @@ SIMULATORS = ("lite", "bullet")
 
 def check_simulator(name: Any) -> str:
     """`name` if it names a simulator, else a ValueError listing them."""
-    if not isinstance(name, str) or name not in SIMULATORS:
-        raise ValueError(f"unknown simulator {name!r}: use one of {', '.join(SIMULATORS)}")
-    return name
+    return check_choice(name, "simulator", SIMULATORS)
 
 
 def make_simulator(name: str, spec: RobotSpec, **options: Any) -> Simulator:

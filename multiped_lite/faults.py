@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from multiped_lite.limits import check_choice
 from multiped_lite.robot import RobotSpec
 
 KINDS = ("reverse", "amplitude", "stuck", "friction")
@@ -72,8 +73,7 @@ class Fault:
 
     def __post_init__(self) -> None:
         k = self.kind
-        if k not in KINDS:
-            raise ValueError(f"unknown fault kind {k!r}: use one of {', '.join(KINDS)}")
+        check_choice(k, "fault kind", KINDS)
         form = _FORMS[k]
         m = self.module
         if _HAS_MODULE[k]:

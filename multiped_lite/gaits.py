@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from multiped_lite.limits import check_int, max_ticks
+from multiped_lite.limits import check_choice, check_int, max_ticks
 from multiped_lite.robot import RobotSpec
 
 
@@ -103,10 +103,8 @@ class GaitRun:
 
 
 def get_gait(name: str) -> Gait:
-    try:
-        return GAITS[name]
-    except KeyError:
-        raise ValueError(f"unknown gait {name!r}: use one of {', '.join(GAITS)}") from None
+    """The hand-written gait called `name`, or a ValueError listing them."""
+    return GAITS[check_choice(name, "gait", tuple(GAITS))]
 
 
 def gait_table(gait: str | Gait, spec: RobotSpec) -> np.ndarray:

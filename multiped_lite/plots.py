@@ -1,11 +1,13 @@
 """Matplotlib figures of learning: learning curves, the paper's Fig. 3-style gait diagram,
-filmstrips, and when rules appeared. Headless-safe: pyplot is imported only when a figure
-is made, and the CLI saves with the Agg backend.
+filmstrips, when rules appeared, adaptation to a fault and benchmark curves (every figure of
+the kit's runners is drawn here; the runners only save them). Headless-safe: pyplot is
+imported only when a figure is made, and the CLI saves with the Agg backend.
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -104,6 +106,116 @@ def filmstrip(frames: Sequence[np.ndarray], *, labels: Sequence[str] | None = No
         if labels:
             ax.set_title(labels[j], fontsize=8)
     return fig
+
+
+def adaptation_curve(summary: dict, ax=None):
+    """An adaptation run (`adapt`'s summary): greedy speed over time, the fault marked, the
+    oracles before and after it, and every rule acceptance drawn along the bottom (rules
+    naming a faulty module highlighted)."""
+    fig, ax = _axes(ax, (8, 3.8))
+    at, ticks = summary["at"], summary["ticks"]
+    curve = np.array(summary["greedy_curve"], dtype=float).reshape(-1, 2)
+    if len(curve):
+        ax.plot(curve[:, 0], curve[:, 1], lw=1.6, color="C0", label="greedy speed")
+    h, f = summary["oracle_healthy_bl_per_s"], summary["oracle_faulty_bl_per_s"]
+    ax.hlines(h, 0, at, color="k", lw=1, ls="--", label="oracle (healthy / faulty)")
+    ax.hlines(f, at, ticks, color="k", lw=1, ls="--")
+    bar = summary.get("recovery_threshold", 0.85)
+    ax.hlines(bar * f, at, ticks, color="0.5", lw=0.8, ls=":", label=f"{bar:.0%} of faulty oracle")
+    ax.axvline(at, color="C3", lw=1.2, label=f"fault {summary['fault']}")
+    if summary.get("recovery_ticks") is not None:
+        ax.axvline(at + summary["recovery_ticks"], color="C2", lw=1, ls="-.", label="recovered")
+    apart = summary.get("kept_apart", [])
+    label = "kept apart: " + ", ".join(f"module {b['module']}" for b in apart)
+    for k, a in enumerate(apart):
+        ax.axvline(a["tick"], color="C1", lw=1, ls=":", label=label if k == 0 else None)
+    lo = min(0.0, float(np.nanmin(curve[:, 1])) if len(curve) else 0.0)
+    ax.set_ylim(lo - 0.02, max(h, f) * 1.15)
+    _rule_marks(ax, summary, lo - 0.01)
+    ax.set_xlim(0, ticks)
+    ax.set_xlabel("training tick")
+    ax.set_ylabel("greedy speed (body lengths / s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=4)
+    ax.set_title(
+        f"{summary['pattern']} on {summary['sim']}, seed {summary['seed']}: "
+        f"fault {summary['fault']} after tick {at}"
+    )
+    return fig
+
+
+_RULE_STYLES = {
+    "general rule": ("|", "0.4", 8),
+    "type rule": ("|", "C4", 8),
+    "other-module rule": ("x", "C1", 7),
+    "fault-module rule": ("v", "C3", 10),
+}
+
+
+def _rule_marks(ax, summary: dict, y: float) -> None:
+    """The ticks of the rule acceptances at height `y`, by what the rules name."""
+    modules = set(summary.get("fault_modules", []))
+    groups: dict[str, list[int]] = {name: [] for name in _RULE_STYLES}
+    for a in summary.get("rule_acceptances", []):
+        if a["tick"] < 0:
+            continue
+        if a["module"] in modules:
+            groups["fault-module rule"].append(a["tick"])
+        elif a["module"] is not None:
+            groups["other-module rule"].append(a["tick"])
+        elif a["type"] is not None:
+            groups["type rule"].append(a["tick"])
+        else:
+            groups["general rule"].append(a["tick"])
+    for name, ts in groups.items():
+        if ts:
+            m, c, s = _RULE_STYLES[name]
+            label = f"{name}s accepted"
+            if name == "fault-module rule":
+                label = "rules naming module " + ", ".join(map(str, sorted(modules)))
+            ax.plot(ts, np.full(len(ts), y), m, color=c, ms=s, ls="", label=label)
+
+
+def benchmark_curves(result: dict):
+    """A benchmark's result (`run_benchmark`): per robot, each method's median and
+    inter-quartile band of the fraction of the oracle against the ticks it used."""
+    import matplotlib.pyplot as plt
+
+    keys = sorted({(r["sim"], r["pattern"]) for r in result["runs"]})
+    fig, axes = plt.subplots(1, len(keys), figsize=(6 * len(keys), 3.8), squeeze=False)
+    for ax, (sim, pattern) in zip(axes[0], keys, strict=True):
+        for method in result["methods"]:
+            runs = [
+                r
+                for r in result["runs"]
+                if (r["method"], r["sim"], r["pattern"]) == (method, sim, pattern)
+            ]
+            _band(ax, runs, method)
+        ax.axhline(0.85, color="0.5", ls=":", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_xlabel("simulated ticks used (log)")
+        ax.set_ylabel("greedy speed / oracle")
+        ax.set_title(f"{pattern} on {sim}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return fig
+
+
+def _band(ax, runs: list[dict], label: str) -> None:
+    """The median and inter-quartile band over `runs` of their curves / their oracle."""
+    if not runs or not runs[0]["greedy_curve"]:
+        return
+    t = np.array([p[0] for p in runs[0]["greedy_curve"]])
+    o = runs[0]["oracle_bl_per_s"]
+    v = np.array(
+        [[np.nan if x is None else x / o for _, x in r["greedy_curve"]] for r in runs], dtype=float
+    )
+    with warnings.catch_warnings():  # ticks before a method's first measurement
+        warnings.simplefilter("ignore", RuntimeWarning)
+        med = np.nanmedian(v, axis=0)
+        lo, hi = np.nanpercentile(v, 25, axis=0), np.nanpercentile(v, 75, axis=0)
+    ax.plot(t, med, label=label)
+    ax.fill_between(t, lo, hi, alpha=0.2)
 
 
 def save(fig, path) -> None:

@@ -23,16 +23,11 @@ Ticks are counted from 1 (the first `env.step`); tick 0 is the pose after reset.
 
 from __future__ import annotations
 
-from multiped_lite.limits import MAX_TICKS, check_int
+from multiped_lite.limits import MAX_TICKS, check_choice, check_int
 
 CYCLE_RULES = ("start", "return", "period")
 DIVISORS = ("paper", "ticks")
 CAPPED_REWARDS = ("formula", "zero")
-
-
-def _check_choice(value, name: str, choices: tuple[str, ...], note: str = "") -> None:
-    if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"{name}={value!r}{note}: use one of {', '.join(choices)}")
 
 
 class StepCycleReward:
@@ -68,9 +63,9 @@ class StepCycleReward:
         divisor: str = "paper",
         capped_reward: str = "formula",
     ) -> None:
-        _check_choice(cycle_rule, "cycle_rule", CYCLE_RULES)
-        _check_choice(divisor, "divisor", DIVISORS, " (the env's reward_divisor)")
-        _check_choice(capped_reward, "capped_reward", CAPPED_REWARDS)
+        check_choice(cycle_rule, "cycle_rule", CYCLE_RULES)
+        check_choice(divisor, "divisor", DIVISORS, " (the env's reward_divisor)")
+        check_choice(capped_reward, "capped_reward", CAPPED_REWARDS)
         self.max_cycle_ticks = check_int(max_cycle_ticks, "max_cycle_ticks", 2, MAX_TICKS)
         self.start_level = check_int(start_level, "start_level", 0)
         self.cycle_rule = cycle_rule

@@ -20,17 +20,50 @@ before the change. Checkpoints record the schedule, so a resume is bitwise the s
 across the change. The result keeps the per-tick history, the closed cycles, the
 greedy-speed curve, when each rule was first accepted (for controllers that have rules)
 and the time spent in the controller and the simulator.
+
+What a controller must have, and what `train` uses when it has it, is
+`multiped_lite.controller`. With ``checkpoint_path`` and ``checkpoint_every`` the loop
+writes its state here (`save_checkpoint`); `multiped_lite.checkpoint` reads it back and
+resumes the run (it imports this module, never the reverse). ``config=`` (an
+`multiped_lite.config.Experiment`) is kept on the result and in every checkpoint.
 """
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import json
+import os
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from multiped_lite.controller import (
+    PACKAGE,
+    Checkpointable,
+    Controller,
+    ForRobot,
+    Greedy,
+    RuleLearner,
+    StepObserver,
+    class_path,
+    controller_class,
+)
+from multiped_lite.env import MultipedEnv
+from multiped_lite.faults import check_faults
+from multiped_lite.files import atomic_write, check_target
 from multiped_lite.limits import check_int, check_seed, check_ticks
 from multiped_lite.policy import evaluate
+
+if TYPE_CHECKING:  # pragma: no cover
+    from multiped_lite.config import Experiment
+
+CHECKPOINT_KIND = "multiped-lite-checkpoint"
+CHECKPOINT_VERSION = 2
+"""Version 2 names the controller's class by its import path and keeps the config."""
 
 
 @dataclass
@@ -53,6 +86,7 @@ class TrainResult:
     sim_s: float = 0.0
     tick_s: float = 0.25
     body_length_m: float = 0.6
+    config: Experiment | None = None  # the configuration the run was made from, if given
 
     @property
     def controller_ms_per_tick(self) -> float:
@@ -68,7 +102,6 @@ class TrainResult:
 
     def extended(self, ticks: int) -> TrainResult:
         """This result made room for `ticks` ticks in all (to continue the run)."""
-        import dataclasses
 
         def grow(a):
             out = np.zeros((ticks, *a.shape[1:]), dtype=a.dtype)
@@ -116,7 +149,7 @@ def ticks_to(curve, target: float) -> int | None:
 
 def train(
     env,
-    controller,
+    controller: Controller,
     ticks: int,
     *,
     seed: int = 0,
@@ -126,12 +159,15 @@ def train(
     checkpoint_path=None,
     checkpoint_every: int | None = None,
     faults_at: dict | None = None,
+    config: Experiment | None = None,
 ) -> TrainResult:
     """Run `controller` on `env` for `ticks` ticks, learning online (see the module doc).
 
     With `checkpoint_path` and `checkpoint_every`, a checkpoint is written every that many
     ticks; `multiped_lite.checkpoint.resume` continues it bitwise as if uninterrupted.
     `faults_at` ``{tick: ["reverse:4", ...]}``: the fault schedule (module doc).
+    `config`: the `Experiment` the run was made from (its sim, robot, ticks, seed and
+    reward must be the run's), kept as ``result.config`` and in the checkpoints.
     """
     base = check_env(env)
     spec = base.robot
@@ -146,9 +182,9 @@ def train(
     if checkpoint_every is not None and checkpoint_path is None:
         raise ValueError(f"checkpoint_every={checkpoint_every} needs a checkpoint_path")
     if checkpoint_every is not None:  # written during the run: refused now, not then
-        from multiped_lite.files import check_target
-
         check_target(checkpoint_path, "checkpoint_path")
+        checkpoint_class(controller)
+    config = check_config(config, base.sim_name, spec, base.options, ticks, seed)
     res = TrainResult(
         sim=base.sim_name,
         pattern=spec.pattern,
@@ -161,6 +197,7 @@ def train(
         tick_s=spec.tick_s,
         body_length_m=spec.body_length_m,
         faults_at=schedule,
+        config=config,
     )
     obs, _ = env.reset(seed=seed)
     loop = _Loop(env, controller, res, eval_every, eval_env, checkpoint_path, checkpoint_every)
@@ -168,10 +205,8 @@ def train(
     return loop.run(obs, 1, progress)
 
 
-def check_env(env, spec=None, name: str = "env"):
+def check_env(env, spec=None, name: str = "env") -> MultipedEnv:
     """The `MultipedEnv` under `env` (of the robot `spec` if given), or a TypeError."""
-    from multiped_lite.env import MultipedEnv
-
     base = getattr(env, "unwrapped", None)
     if not isinstance(base, MultipedEnv):
         raise TypeError(f"{name} must be a multiped environment (make_env), got {env!r}")
@@ -181,24 +216,79 @@ def check_env(env, spec=None, name: str = "env"):
 
 
 def check_controller(controller, spec) -> None:
-    """A controller has ``act`` and ``observe_cycle`` and, if it says so, the env's robot."""
-    for method in ("act", "observe_cycle"):
-        if not callable(getattr(controller, method, None)):
-            raise TypeError(f"controller {controller!r} has no method {method}()")
-    pattern = getattr(controller, "pattern", spec.pattern)
-    levels = getattr(controller, "n_levels", spec.n_levels)
-    if (pattern, levels) != (spec.pattern, spec.n_levels):
-        raise ValueError(
-            f"controller for robot {pattern!r} with {levels} levels cannot drive the env's "
-            f"robot {spec.pattern!r} with {spec.n_levels} levels"
+    """A `Controller` and, if it says which (`ForRobot`), one of the env's robot."""
+    if not isinstance(controller, Controller):
+        for method in ("act", "observe_cycle"):
+            if not callable(getattr(controller, method, None)):
+                raise TypeError(f"controller {controller!r} has no method {method}()")
+    if isinstance(controller, ForRobot):
+        pattern, levels = controller.pattern, controller.n_levels
+        if (pattern, levels) != (spec.pattern, spec.n_levels):
+            raise ValueError(
+                f"controller for robot {pattern!r} with {levels} levels cannot drive the env's "
+                f"robot {spec.pattern!r} with {spec.n_levels} levels"
+            )
+
+
+def checkpoint_class(controller) -> str:
+    """The import path a checkpoint names `controller`'s class by (``module:Class``), or a
+    TypeError if it cannot be checkpointed (see `multiped_lite.controller`)."""
+    cls = type(controller)
+    if not isinstance(controller, Checkpointable):
+        raise TypeError(
+            f"{cls.__name__} cannot be checkpointed: it needs get_params(), state_dict() and "
+            "load_state_dict()"
         )
+    if not cls.__module__.startswith(PACKAGE + "."):
+        raise TypeError(
+            f"{cls.__name__} cannot be checkpointed: it is defined in {cls.__module__}, and a "
+            f"checkpoint loads only the {PACKAGE} package's controllers"
+        )
+    path = class_path(cls)
+    try:
+        found = controller_class(path)
+    except ValueError as e:
+        raise TypeError(f"{cls.__name__} cannot be checkpointed: {e}") from None
+    if found is not cls:  # (a class shadowed at its path)
+        raise TypeError(f"{cls.__name__} cannot be checkpointed: {path} is another class")
+    return path
+
+
+def check_config(
+    config, sim: str, robot, options: dict, ticks: int, seed: int
+) -> Experiment | None:
+    """`config` if it is an `Experiment` of this run (its simulator, robot, ticks, seed and
+    the env's reward `options`), None if None; else a TypeError / ValueError naming it."""
+    if config is None:
+        return None
+    from multiped_lite.config import Experiment  # (it loads the learner's options)
+
+    if not isinstance(config, Experiment):
+        raise TypeError(
+            f"config must be a multiped_lite.config.Experiment, got {type(config).__name__}"
+        )
+    if config.spec != robot:
+        raise ValueError(
+            f"config pattern={config.pattern!r} (its RobotSpec) is not the run's robot {robot!r}"
+        )
+    for name, given, run in (
+        ("sim", config.sim, sim),
+        ("ticks", config.ticks, ticks),
+        ("seed", config.seed, seed),
+    ):
+        if given != run:
+            raise ValueError(f"config {name}={given!r} is not the run's {name} {run!r}")
+    for key, value in config.env.options().items():
+        if options.get(key) != value:
+            raise ValueError(
+                f"config env {key}={value!r} is not the env's {key}={options.get(key)!r}"
+            )
+    return config
 
 
 def check_schedule(faults_at: dict | None, spec, ticks: int) -> dict[int, list[str]]:
     """A fault schedule ``{tick: faults}`` checked against the robot and the run's length,
     as ``{tick: [fault strings]}`` sorted by tick (a bad entry raises ValueError)."""
-    from multiped_lite.faults import check_faults
-
     if faults_at is None:
         return {}
     if not isinstance(faults_at, dict):
@@ -223,7 +313,7 @@ class _Loop:
     def __init__(self, env, controller, res, eval_every, eval_env, ckpt_path, ckpt_every):
         self.env, self.controller, self.res = env, controller, res
         self.eval_every = int(eval_every or 0)
-        self.greedy_fn = getattr(controller, "greedy_action", None)
+        self.greedy_fn = controller.greedy_action if isinstance(controller, Greedy) else None
         if self.eval_every and self.greedy_fn is not None and eval_env is None:
             from multiped_lite.env import make_env
 
@@ -253,7 +343,7 @@ class _Loop:
         """Ticks `start`..`res.ticks` from input `obs`; ``on_tick(t)`` after each tick. The
         input after the last tick is kept in ``self.obs`` (to continue)."""
         env, controller, res = self.env, self.controller, self.res
-        observe_step = getattr(controller, "observe_step", None)
+        observe_step = controller.observe_step if isinstance(controller, StepObserver) else None
         bar = _progress_bar(res.ticks - start + 1, progress)
         for t in range(start, res.ticks + 1):
             c0 = time.perf_counter()
@@ -279,8 +369,6 @@ class _Loop:
             if res.faults_at:
                 self.switch_faults(t)
             if self.ckpt_every and t % self.ckpt_every == 0 and t < res.ticks:
-                from multiped_lite.checkpoint import save_checkpoint
-
                 save_checkpoint(self.ckpt_path, self, t)
             if on_tick is not None:
                 on_tick(t)
@@ -289,8 +377,65 @@ class _Loop:
         if bar is not None:
             bar.close()
         self.obs = obs
-        res.rules_first_seen = dict(getattr(controller, "first_seen_", {}))
+        res.rules_first_seen = (
+            dict(controller.first_seen_) if isinstance(controller, RuleLearner) else {}
+        )
         return res
+
+
+def _plain(value):
+    """numpy scalars (a parameter given as np.int64 / np.float32) as their Python value."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} {value!r} cannot be written to a checkpoint")
+
+
+def save_checkpoint(path: str | os.PathLike, loop: _Loop, tick: int) -> Path:
+    """Write the state of a training loop after `tick` ticks (atomically: a killed or
+    failing write leaves the previous checkpoint as it was). The file's layout and its
+    reader: `multiped_lite.checkpoint`."""
+    ctl = loop.controller
+    name = checkpoint_class(ctl)
+    res, base = loop.res, loop.env.unwrapped
+    state, arrays = ctl.state_dict()
+    header = {
+        "kind": CHECKPOINT_KIND,
+        "version": CHECKPOINT_VERSION,
+        "sim": base.sim_name,
+        "spec": base.robot.to_dict(),
+        "env_options": base.options,
+        "seed": res.seed,
+        "tick": int(tick),
+        "total_ticks": res.ticks,
+        "eval_every": loop.eval_every,
+        "checkpoint_every": loop.ckpt_every,
+        "faults_at": {str(t): f for t, f in res.faults_at.items()},
+        "controller": {"class": name, "params": ctl.get_params(), "state": state},
+        "config": None if res.config is None else res.config.to_dict(),
+        "cycles": res.cycles,
+        "greedy": res.greedy,
+        "controller_s": res.controller_s,
+        "sim_s": res.sim_s,
+    }
+    try:
+        text = json.dumps(header, allow_nan=False, default=_plain)
+    except (ValueError, TypeError) as e:  # a NaN/infinity or an object: not readable back
+        raise ValueError(f"{path}: cannot checkpoint tick {tick}: {e}") from None
+    data = {
+        "header": np.array(text),
+        "obs": res.obs[:tick],
+        "actions": res.actions[:tick],
+        "progress_m": res.progress_m[:tick],
+        "forward_m": res.forward_m[:tick],
+    }
+    for k, v in arrays.items():
+        data[f"ctl.{k}"] = np.asarray(v)
+    path = Path(path)
+    with contextlib.suppress(OSError):  # the temporary of versions before atomic_write
+        path.with_name(path.name + ".tmp").unlink()
+    with atomic_write(path, "wb") as f:
+        np.savez(f, **data)
+    return path
 
 
 def _progress_bar(total: int, progress: bool | None):

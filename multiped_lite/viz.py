@@ -7,7 +7,9 @@ point below the body, the ground line the body rests on (pitched when it must) a
 points are loaded.
 
 matplotlib is imported only when a function here runs, and only its Agg canvas (no
-pyplot, no display): drawing works headless and importing the package stays cheap.
+pyplot, no display): drawing works headless and importing the package stays cheap. The
+lite model renders through `render_lite`; what is drawn is its `LiteSnapshot`
+(`multiped_lite.sim.base`), so this module needs nothing from the model itself.
 
 >>> from multiped_lite.robot import RobotSpec
 >>> from multiped_lite.sim.lite import LiteSimulator
@@ -24,7 +26,7 @@ import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
     from multiped_lite.robot import RobotSpec
-    from multiped_lite.sim.lite import LiteSnapshot
+    from multiped_lite.sim.base import LiteSnapshot
 
 COLORS = {"body": "#b9bcc4", "S": "#3373d9", "L": "#e68026", "belly": "#7a7d85"}
 LOADED = "#1a9e3a"  # loaded tips and points

@@ -30,7 +30,8 @@ import numpy as np
 
 from multiped_lite.limits import check_int, check_seed, check_ticks
 from multiped_lite.logic.experience import Experience
-from multiped_lite.logic.neuron import Decision, LogicNetwork
+from multiped_lite.logic.network import LogicNetwork
+from multiped_lite.logic.neuron import Decision
 from multiped_lite.logic.rules import Rule, RuleSet
 
 __all__ = ["RuleInspector", "ModuleView", "GaitPlayer", "TrainingDashboard", "SCOPES", "SORTS"]
@@ -173,7 +174,7 @@ class RuleInspector(_Displayable):
             raise ValueError(f"experience has {exp.n_inputs} inputs, the rules {voc.n_inputs}")
         cols = exp.columns(rewarded_only=rewarded_only)
         neuron, inputs, out = cols["neuron"], cols["inputs"], cols["output"]
-        apart = (self.rules.meta or {}).get("search", {}).get("separate", [])
+        apart = self._apart()
         idx = np.flatnonzero(r.covers(voc, cols, apart))
         rew = cols["reward"][idx]
         ok = ~np.isnan(rew)
@@ -205,6 +206,14 @@ class RuleInspector(_Displayable):
             },
             "records": records,
         }
+
+    def _apart(self) -> tuple[int, ...]:
+        """The modules kept apart (0-based) when the rules were found: the network's
+        separation for its current rules, else what the rule set records of its search."""
+        if self.network is not None and self.rules is self.network.rules_:
+            return self.network.separation_.apart
+        meta = self.rules.meta or {}
+        return tuple(meta.get("separate", meta.get("search", {}).get("separate", ())))
 
     def refresh(self) -> None:
         """Re-read the network's current rules and experience (after more training)."""
@@ -358,7 +367,7 @@ class ModuleView(_Displayable):
                     "rule": None if d.rule is None else d.rule.id,
                     "reason": d.reason
                     if d.reason == "rule"
-                    else f"fallback ({net.greedy_fallback})",
+                    else f"fallback ({net.config.greedy_fallback})",
                     "decision": d,
                 }
         return out

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from multiped_lite import RobotSpec, make_env
-from multiped_lite.adapt import (
+from multiped_lite.baselines.evolution import evolve
+from multiped_lite.baselines.qlearning import QLearning
+from multiped_lite.baselines.simple import FixedPolicy, hand_policy
+from multiped_lite.checkpoint import CheckpointError, read_checkpoint, resume
+from multiped_lite.cli import main
+from multiped_lite.config import KIT, EnvConfig
+from multiped_lite.experiments import build
+from multiped_lite.experiments.adaptation import (
     adapt,
     check_timing,
     fault_rules,
@@ -15,12 +22,7 @@ from multiped_lite.adapt import (
     rule_scope,
     run_method,
 )
-from multiped_lite.baselines.evolution import evolve
-from multiped_lite.baselines.qlearning import QLearning
-from multiped_lite.baselines.simple import FixedPolicy, hand_policy
-from multiped_lite.checkpoint import CheckpointError, read_checkpoint, resume
-from multiped_lite.cli import main
-from multiped_lite.experiment import make_network
+from multiped_lite.experiments.benchmark import experiment_for
 from multiped_lite.logic.predicates import (
     InputPredicate,
     NeuronPredicate,
@@ -170,8 +172,7 @@ def test_resume_across_a_fault_is_bitwise(tmp_path, at):
     schedule = {at: ["reverse:4", "friction:0.5"]}
 
     def run(**kw):
-        env = make_env("lite", cycle_rule="return")
-        net = make_network(SPEC, "kit", seed=3)
+        env, net = build(KIT.replace(seed=3, env=EnvConfig(cycle_rule="return")))
         return train(env, net, 200, seed=1, eval_every=40, faults_at=schedule, **kw)
 
     whole = run()
@@ -218,10 +219,14 @@ def test_evolution_continues_from_a_population():
 
 @pytest.mark.parametrize("method", ["q-independent", "evolution", "evolution-restart"])
 def test_baselines_under_a_fault_count_every_tick(method):
-    row = run_method(method, "lite", "SLSLSL", "reverse:4", 200, 400, seed=0, eval_every=50)
-    ticks = [t for t, _ in row["curve"]]
+    exp = experiment_for(method, ticks=400, faults={200: ["reverse:4"]})
+    row = run_method(method, exp)
+    ticks = [t for t, _ in row["greedy_curve"]]
     assert ticks == list(range(50, 401, 50))
-    m = recovery_metrics(row["curve"], 200, 0.12, 0.12)
+    assert (row["method"], row["fault"], row["at"], row["config"]) == (
+        method, "reverse:4", 200, exp.to_dict()
+    )  # fmt: skip
+    m = recovery_metrics(row["greedy_curve"], 200, 0.12, 0.12)
     assert m["fraction_before"] is not None and m["fraction_after"] is not None
 
 
@@ -241,7 +246,7 @@ def test_adapt_writes_summary_and_plot(tmp_path):
     assert saved["fraction_after"] == pytest.approx(saved["greedy_curve"][-1][1] / 0.11)
     assert s["fault_modules"] == [4]
     assert (tmp_path / "adaptation.png").stat().st_size > 10_000
-    assert (tmp_path / "rules.md").exists()
+    assert (tmp_path / "rules.md").exists() and (tmp_path / "rules.json").exists()
 
 
 @pytest.mark.parametrize(
@@ -266,7 +271,7 @@ def test_adapt_cli_errors_are_one_line_with_status_2(argv, words, capsys):
 
 
 def test_adapt_cli_runs(tmp_path, monkeypatch, capsys):
-    import multiped_lite.adapt as adapt_mod
+    import multiped_lite.experiments.adaptation as adapt_mod
 
     monkeypatch.setattr(adapt_mod, "_oracles", lambda *a: (0.12, 0.1))  # no oracle search
     out = tmp_path / "run"

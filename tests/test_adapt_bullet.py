@@ -3,8 +3,8 @@
 import numpy as np
 
 from multiped_lite import RobotSpec, make_env
-from multiped_lite.adapt import adapt
 from multiped_lite.baselines.simple import FixedPolicy
+from multiped_lite.experiments import adapt
 from multiped_lite.gaits import gait_table
 from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.train import train

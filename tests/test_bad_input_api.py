@@ -15,15 +15,16 @@ import numpy as np
 import pytest
 
 from multiped_lite import plots
-from multiped_lite.adapt import adapt, run_method
 from multiped_lite.animation import save_gif
 from multiped_lite.baselines.evolution import evolve
 from multiped_lite.baselines.hillclimb import HillClimb
 from multiped_lite.baselines.qlearning import QLearning
 from multiped_lite.baselines.simple import RandomPolicy, hand_policy
-from multiped_lite.benchmark import previous_result, run_benchmark
+from multiped_lite.config import KIT
 from multiped_lite.env import make_env
-from multiped_lite.experiment import make_network, reproduce, write_text
+from multiped_lite.experiments import adapt, build, reproduce, run_benchmark, run_method
+from multiped_lite.experiments.benchmark import experiment_for, previous_result
+from multiped_lite.files import write_text
 from multiped_lite.gaits import play
 from multiped_lite.policy import TablePolicy, evaluate, rollout
 from multiped_lite.robot import RobotSpec
@@ -62,9 +63,9 @@ ENV_CONSTRUCTION = [
     _case("render_size-str", dict(render_size="big"), ValueError, "render_size='big'"),
     _case("max_cycle_ticks-1", dict(max_cycle_ticks=1), ValueError, "max_cycle_ticks=1"),
     _case("max_cycle_ticks-float", dict(max_cycle_ticks=2.5), TypeError, "max_cycle_ticks=2.5"),
-    _case("cycle_rule", dict(cycle_rule="often"), ValueError, "cycle_rule='often'"),
-    _case("reward_divisor", dict(reward_divisor="x"), ValueError, "divisor='x'.*reward_divisor"),
-    _case("capped_reward", dict(capped_reward=0), ValueError, "capped_reward=0"),
+    _case("cycle_rule", dict(cycle_rule="often"), ValueError, "cycle_rule.*'often'"),
+    _case("reward_divisor", dict(reward_divisor="x"), ValueError, "divisor.*'x'.*reward_divisor"),
+    _case("capped_reward", dict(capped_reward=0), ValueError, "capped_reward.*0"),
     _case("render_mode", dict(render_mode="human"), ValueError, "render_mode='human'"),
     _case("faults", dict(faults="reverse:9"), ValueError, "module 9"),
     _case("faults-trailing-comma", dict(faults="reverse:4,"), ValueError, "'reverse:4,'.*empty"),
@@ -139,7 +140,7 @@ def test_a_closed_env_raises_one_clear_error(sim, call):
 
 # --- runners, widgets, learners ----------------------------------------------------------
 def _net():
-    return make_network(SPEC, "kit", 0)
+    return build(KIT)[1]
 
 
 def _dash(**kw):
@@ -214,15 +215,28 @@ RUNNER_CASES = [
     ),
     _case(
         "run_method-method",
-        lambda p: run_method("magic", "lite", "SLSLSL", "reverse:4", 5, 10, 0),
+        lambda p: run_method("magic", experiment_for("spi", ticks=10, faults={5: "reverse:4"})),
         ValueError,
         "'magic'",
     ),
     _case(
-        "run_method-seed",
-        lambda p: run_method("spi", "lite", "SLSLSL", "reverse:4", 5, 10, -3),
+        "run_method-no-fault",
+        lambda p: run_method("spi", experiment_for("spi", ticks=10)),
         ValueError,
-        "seed=-3",
+        "one fault entry",
+    ),
+    _case(
+        "reproduce-config-and-variant",
+        lambda p: reproduce(config=KIT, variant="paper", out=p / "o"),
+        TypeError,
+        "variant='paper' or config",
+    ),
+    _case("reproduce-config-type", lambda p: reproduce(config={}, out=p / "o"), TypeError, "{}"),
+    _case(
+        "adapt-config-without-fault",
+        lambda p: adapt(config=KIT.replace(faults={5: []}), out=p / "o"),
+        ValueError,
+        "one fault entry",
     ),
     _case("bench-methods-empty", lambda p: run_benchmark(methods=()), ValueError, "methods=()"),
     _case(
@@ -644,7 +658,7 @@ def test_valid_writers_write_whole_files(tmp_path):
 
 
 def test_valid_short_runs_still_run():
-    res = train(make_env("lite"), make_network(SPEC, "kit", 0), 6, seed=np.int64(1), eval_every=0)
+    res = train(make_env("lite"), _net(), 6, seed=np.int64(1), eval_every=0)
     assert res.ticks == 6 and res.seed == 1
     run = play(make_env("lite"), "walk", 2, seed=0)
     assert run.ticks == 8

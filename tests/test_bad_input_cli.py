@@ -16,6 +16,7 @@ import pytest
 
 from multiped_lite import cli
 from multiped_lite.cli import main
+from multiped_lite.config import KIT, config_text
 from multiped_lite.limits import MAX_SEED
 
 LONG = "S" * 64  # the largest robot: the shortest longest run
@@ -37,6 +38,10 @@ def place(tmp_path, monkeypatch):
     (tmp_path / "nan").mkdir()
     (tmp_path / "nan" / "benchmark.json").write_text(json.dumps(_NAN_RESULT))
     (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    (tmp_path / "kit.json").write_text(config_text(KIT))
+    (tmp_path / "mujoco.json").write_text(json.dumps({"sim": "mujoco"}))
+    (tmp_path / "speed.json").write_text(json.dumps({"speed": 3}))
+    (tmp_path / "other.json").write_text(json.dumps({"format": "other", "sim": "lite"}))
     (tmp_path / "dangling.gif").symlink_to(tmp_path / "nowhere" / "w.gif")
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv(cli.DEBUG_VARIABLE, raising=False)
@@ -45,9 +50,9 @@ def place(tmp_path, monkeypatch):
         raise AssertionError("the work started before the arguments were checked")
 
     for module, name in [
-        ("multiped_lite.experiment", "reproduce"),
-        ("multiped_lite.adapt", "adapt"),
-        ("multiped_lite.benchmark", "run_benchmark"),
+        ("multiped_lite.experiments.reproduction", "reproduce"),
+        ("multiped_lite.experiments.adaptation", "adapt"),
+        ("multiped_lite.experiments.benchmark", "run_benchmark"),
         ("multiped_lite.env", "make_env"),
         ("multiped_lite.gaits", "play"),
     ]:
@@ -136,7 +141,29 @@ CASES = [
         ["reproduce", "--out", "{tmp}/dangling/sub"],
         ["dangling/sub", "symbolic link to a missing folder"],
     ),
+    ("reproduce-config-missing", ["reproduce", "--config", "{tmp}/no.json"], ["no.json"]),
+    (
+        "reproduce-config-not-json",
+        ["reproduce", "--config", "{tmp}/afile"],
+        ["afile", "not a configuration"],
+    ),
+    ("reproduce-config-a-folder", ["reproduce", "--config", "{tmp}/adir"], ["adir"]),
+    ("reproduce-config-bad-sim", ["reproduce", "--config", "{tmp}/mujoco.json"], ["'mujoco'"]),
+    ("reproduce-config-bad-field", ["reproduce", "--config", "{tmp}/speed.json"], ["'speed'"]),
+    ("reproduce-config-format", ["reproduce", "--config", "{tmp}/other.json"], ["'other'"]),
+    (
+        "reproduce-config-and-variant",
+        ["reproduce", "--config", "{tmp}/kit.json", "--variant", "paper"],
+        ["--variant paper", "--config"],
+    ),
+    (
+        "reproduce-config-then-bad-seed",
+        ["reproduce", "--config", "{tmp}/kit.json", "--seed", "-2"],
+        ["--seed", "-2"],
+    ),
     # adapt
+    ("adapt-config-no-fault", ["adapt", "--config", "{tmp}/kit.json"], ["kit.json", "no fault"]),
+    ("adapt-config-bad", ["adapt", "--config", "{tmp}/speed.json"], ["'speed'"]),
     ("adapt-at-negative", ["adapt", "--at", "-1"], ["--at", "-1", "0..2999"]),
     ("adapt-at-end-of-run", ["adapt", "--at", "3000"], ["--at", "3000", "0..2999"]),
     ("adapt-at-after-run", ["adapt", "--ticks", "100", "--at", "500"], ["--at", "500", "0..99"]),
@@ -189,6 +216,23 @@ CASES = [
     ("bench-out-unwritable", ["benchmark", "--out", "/proc/multiped"], ["/proc/multiped"]),
     ("bench-merge-not-a-result", ["benchmark", "--merge", "--out", "{tmp}/old"], ["old"]),
     ("bench-merge-nan", ["benchmark", "--merge", "--out", "{tmp}/nan"], ["nan", "NaN"]),
+    (
+        "bench-cluster-and-workers",
+        ["benchmark", "--cluster", "tcp://127.0.0.1:1", "--workers", "2"],
+        ["--workers 2", "--cluster"],
+    ),
+    ("bench-cluster-empty", ["benchmark", "--cluster", " "], ["--cluster", "' '"]),
+    # config
+    ("config-unknown-source", ["config", "fast"], ["'fast'", "kit, paper"]),
+    ("config-bad-file", ["config", "{tmp}/speed.json"], ["'speed'"]),
+    ("config-set-unknown", ["config", "--set", "speed=3"], ["'speed'"]),
+    ("config-set-no-value", ["config", "--set", "alpha"], ["'alpha'", "NAME=VALUE"]),
+    ("config-set-bad-value", ["config", "--set", "alpha=2"], ["alpha=2"]),
+    ("config-set-bad-env", ["config", "--set", "cycle_rule=often"], ["'often'"]),
+    ("config-bad-pattern", ["config", "--pattern", "SX"], ["--pattern", "'SX'"]),
+    ("config-at-outside", ["config", "--fault", "reverse:4", "--at", "1500"], ["--at", "1499"]),
+    ("config-out-a-folder", ["config", "--out", "{tmp}/adir"], ["adir", "folder"]),
+    ("config-out-missing-folder", ["config", "--out", "{tmp}/no/c.json"], ["no/c.json"]),
 ]
 
 
@@ -255,10 +299,10 @@ def test_valid_reproduce_creates_out_and_passes_the_arguments(place, monkeypatch
             "controller_ms_per_tick": 0.1,
         }
 
-    monkeypatch.setattr("multiped_lite.experiment.reproduce", reproduce)
+    monkeypatch.setattr("multiped_lite.experiments.reproduction.reproduce", reproduce)
     argv = ["reproduce", "--seed", str(MAX_SEED), "--ticks", "20", "--out", "new/out"]
     assert main(argv) == 0
-    assert got["args"] == ("lite", "SLSLSL", 20, MAX_SEED)
+    assert got["args"] == () and got["kwargs"]["config"] == KIT.replace(seed=MAX_SEED, ticks=20)
     assert got["kwargs"]["out"] == Path("new/out")
     assert sorted(p.name for p in (place / "new" / "out").iterdir()) == ["summary.json"]
     out = capsys.readouterr().out
@@ -277,7 +321,7 @@ def test_reproduce_and_adapt_print_rule_counts_as_text(place, monkeypatch, capsy
         "rules_specific": specific,
         "controller_ms_per_tick": 0.1,
     }
-    monkeypatch.setattr("multiped_lite.experiment.reproduce", lambda *a, **k: summary)
+    monkeypatch.setattr("multiped_lite.experiments.reproduction.reproduce", lambda *a, **k: summary)
     assert main(["reproduce", "--ticks", "20", "--out", "r"]) == 0
     out = capsys.readouterr().out
     assert "85% of the oracle from tick 350" in out
@@ -294,7 +338,7 @@ def test_reproduce_and_adapt_print_rule_counts_as_text(place, monkeypatch, capsy
         "rules_after_fault": {"general": 0, "type": {}, "module": {"4": 1}},
         "kept_apart": [],
     }
-    monkeypatch.setattr("multiped_lite.adapt.adapt", lambda *a, **k: adapted)
+    monkeypatch.setattr("multiped_lite.experiments.adaptation.adapt", lambda *a, **k: adapted)
     assert main(["adapt", "--ticks", "20", "--at", "10", "--out", "a"]) == 0
     out = capsys.readouterr().out
     assert "all: 1 for module 4" in out and "{" not in out
@@ -307,11 +351,11 @@ def test_valid_benchmark_passes_lists(place, monkeypatch, capsys):
         got.update(args=args, kwargs=kwargs)
         return {"summary": [], "skipped": []}
 
-    monkeypatch.setattr("multiped_lite.benchmark.run_benchmark", run_benchmark)
+    monkeypatch.setattr("multiped_lite.experiments.benchmark.run_benchmark", run_benchmark)
     argv = ["benchmark", "--sims", "lite,bullet", "--methods", "spi,walk", "--patterns", "SL,LS"]
     assert main([*argv, "--seeds", "2", "--workers", "1", "--out", "b"]) == 0
     assert got["args"] == (["lite", "bullet"], ["spi", "walk"], ["SL", "LS"], 2, 1500, 20)
-    assert got["kwargs"] == {"workers": 1, "out": Path("b"), "merge": False}
+    assert got["kwargs"] == {"workers": 1, "out": Path("b"), "merge": False, "cluster": None}
 
 
 @pytest.mark.parametrize("gif", ["walk.gif", "WALK.GIF", "again.gif"])

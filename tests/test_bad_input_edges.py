@@ -133,7 +133,7 @@ def test_a_missing_dependency_is_a_user_error(monkeypatch, capsys):
 
 
 def test_a_benchmark_with_nothing_to_run_leaves_no_folder(tmp_path):
-    from multiped_lite.benchmark import run_benchmark
+    from multiped_lite.experiments import run_benchmark
 
     out = tmp_path / "a" / "b"
     with pytest.raises(ValueError, match="nothing to run"):

@@ -228,7 +228,24 @@ API_CASES = [
     _case("net-min-gain", lambda: _net(min_gain=float("inf")), ValueError, "min_gain=inf"),
     _case("net-max-depth", lambda: _net(max_depth=-1), ValueError, "max_depth=-1"),
     _case("net-refit-every", lambda: _net(refit_every=0), ValueError, "refit_every=0"),
-    _case("net-recent-records", lambda: _net(recent_records=2.5), TypeError, "recent_records=2.5"),
+    _case(
+        "net-removed-option",
+        lambda: _net(gait_mode="cycle"),
+        ValueError,
+        r"gait_mode='cycle': the option gait_mode was removed .*docs/learner\.md",
+    ),
+    _case(
+        "net-unknown-option",
+        lambda: _net(gaitprob=0.1),
+        TypeError,
+        "unknown learner option 'gaitprob': use one of",
+    ),
+    _case(
+        "net-config",
+        lambda: LogicNetwork("SL", config={"alpha": 0.1}),
+        TypeError,
+        r"config=\{'alpha': 0\.1\} must be a LearnerConfig",
+    ),
     _case("net-mismatch-window", lambda: _net(mismatch_window=0), ValueError, "mismatch_window=0"),
     _case(
         "net-mismatch-window-huge",
@@ -237,11 +254,11 @@ API_CASES = [
         "mismatch_window=1000000000",
     ),
     _case("net-mismatch-rate", lambda: _net(mismatch_rate=2), ValueError, "mismatch_rate=2"),
-    _case("net-clock-group", lambda: _net(clock_group="yes"), TypeError, "clock_group='yes'"),
+    _case("net-clock-group", lambda: _net(clock_group="yes"), ValueError, "clock_group='yes'"),
     _case("net-use-roots", lambda: _net(use_roots=1), TypeError, "use_roots=1"),
     _case("net-type-predicates", lambda: _net(type_predicates=None), TypeError, "type_predicates"),
     _case("net-window", lambda: _net(window=0), ValueError, "window=0"),
-    _case("net-test", lambda: _net(test="t"), ValueError, "got 't'"),
+    _case("net-test", lambda: _net(test="t"), ValueError, "unknown test 't': use one of"),
     _case("net-exploration", lambda: _net(exploration=["gait"]), ValueError, r"\['gait'\]"),
     _case(
         "net-pattern",
@@ -332,19 +349,21 @@ API_CASES = [
         "search-test",
         lambda: SPISearch(Vocabulary("SL"), test="ttest"),
         ValueError,
-        "got 'ttest'",
+        "unknown test 'ttest': use one of mannwhitney, welch, fisher",
     ),
     _case(
         "search-evidence",
         lambda: SPISearch(Vocabulary("SL"), evidence="tick"),
         ValueError,
-        "got 'tick'",
+        "unknown evidence 'tick': use one of cycle, record",
     ),
     _case(
         "search-separate",
-        lambda: SPISearch(Vocabulary("SL"), separate=[99]),
+        lambda: SPISearch(Vocabulary("SLSLSL", 2, (2, 2))).fit(
+            planted_experience(50, random_state=0), separate=[99]
+        ),
         ValueError,
-        r"separate=\[99\]: neurons are 0\.\.1",
+        r"separate=\[99\]: neurons are 0\.\.5",
     ),
     _case(
         "search-incremental",

@@ -56,3 +56,37 @@ def test_random_and_hand_policies(env):
     rnd = train(env, RandomPolicy("SL", random_state=0), 40, eval_every=10)
     assert rnd.greedy == [] and rnd.actions.min() >= 0 and rnd.actions.max() <= 2
     assert evaluate(env, hand_policy("walk", spec)).bl_per_s > 0.05
+
+
+def test_every_controller_meets_the_protocol(env):
+    """What train and checkpoints use (multiped_lite.controller), controller by controller."""
+    from multiped_lite.baselines.hillclimb import HillClimb
+    from multiped_lite.baselines.simple import FixedPolicy
+    from multiped_lite.controller import (
+        Checkpointable,
+        Controller,
+        ForRobot,
+        Greedy,
+        RuleLearner,
+        StepObserver,
+        class_path,
+        controller_class,
+    )
+    from multiped_lite.logic import LogicNetwork
+
+    spec = env.unwrapped.robot
+    cases = [  # controller, (greedy, observes steps, for a robot, has rules, checkpoints)
+        (QLearning("SL"), (True, True, True, False, True)),
+        (HillClimb("SL"), (True, True, True, False, True)),
+        (RandomPolicy("SL"), (False, False, True, False, True)),
+        (FixedPolicy(hand_policy("walk", spec)), (True, False, False, False, False)),
+        (LogicNetwork("SL"), (True, True, True, True, True)),
+    ]
+    for ctl, parts in cases:
+        assert isinstance(ctl, Controller), ctl
+        protocols = (Greedy, StepObserver, ForRobot, RuleLearner, Checkpointable)
+        assert tuple(isinstance(ctl, p) for p in protocols) == parts, type(ctl).__name__
+        if parts[-1]:
+            assert controller_class(class_path(type(ctl))) is type(ctl)
+    assert class_path(LogicNetwork) == "multiped_lite.logic:LogicNetwork", "its public home"
+    assert not isinstance(object(), Controller)

@@ -8,10 +8,14 @@ import pytest
 
 from multiped_lite import RobotSpec, make_env
 from multiped_lite.baselines.qlearning import QLearning
-from multiped_lite.checkpoint import CheckpointError, read_checkpoint, resume
+from multiped_lite.checkpoint import CheckpointError, checkpoint_config, read_checkpoint, resume
+from multiped_lite.config import EnvConfig, Experiment
 from multiped_lite.train import train
 
 SPEC = RobotSpec(pattern="SLSL")
+CONFIG = Experiment(
+    sim="bullet", pattern="SLSL", ticks=130, seed=2, eval_every=40, env=EnvConfig("return")
+)
 
 
 def _same(a, b):
@@ -35,6 +39,7 @@ def runs(tmp_path_factory):
         eval_every=40,
         checkpoint_path=path,
         checkpoint_every=60,
+        config=CONFIG,
     )
     return whole, path
 
@@ -135,3 +140,101 @@ def test_broken_checkpoints(runs, tmp_path):
     np.savez(bad, header=np.array(json.dumps(header)), **forged)
     with pytest.raises(CheckpointError, match="does not reproduce"):
         resume(bad)
+
+
+def _rewrite(src, dst, change):
+    """`src` with its header changed by `change(header)`, written to `dst`."""
+    header, arrays = read_checkpoint(src)
+    change(header)
+    np.savez(dst, header=np.array(json.dumps(header)), **arrays)
+    return dst
+
+
+def test_the_config_is_kept_and_given_back(runs, tmp_path):
+    _, path = runs
+    assert read_checkpoint(path)[0]["config"] == CONFIG.to_dict()
+    assert checkpoint_config(path) == CONFIG
+    res = resume(path, checkpoint_path=tmp_path / "next.npz", checkpoint_every=5)
+    assert res.config == CONFIG
+    assert checkpoint_config(tmp_path / "next.npz") == CONFIG, "a resumed run keeps it"
+
+
+def test_a_version_1_checkpoint_still_loads_and_resumes(runs, tmp_path):
+    """Version 1: the controller named by its class name, no config."""
+    whole, path = runs
+
+    def v1(h):
+        h.update(version=1)
+        h["controller"]["class"] = "QLearning"
+        del h["config"]
+
+    old = _rewrite(path, tmp_path / "v1.npz", v1)
+    assert checkpoint_config(old) is None
+    res = resume(old, checkpoint_path=tmp_path / "next.npz", checkpoint_every=5)
+    _same(res, whole)
+    assert res.config is None
+    header, _ = read_checkpoint(tmp_path / "next.npz")
+    assert header["version"] == 2 and header["controller"]["class"].endswith(":QLearning")
+
+
+BAD_HEADERS = [
+    ("config-field", lambda h: h["config"].update(speed=3), "'config'.*speed"),
+    ("config-value", lambda h: h["config"].update(sim="mujoco"), "'config'.*mujoco"),
+    ("config-seed", lambda h: h["config"].update(seed=7), "'config'.*seed=7 is not the run's"),
+    ("config-ticks", lambda h: h["config"].update(ticks=99), "'config'.*ticks=99"),
+    ("config-type", lambda h: h.update(config=[1]), "'config'.*mapping"),
+    ("class-outside", lambda h: h["controller"].update({"class": "os:system"}), "not in the"),
+    ("class-missing", lambda h: h["controller"].update({"class": "multiped_lite.no:X"}), "no mod"),
+    (
+        "class-not-one",
+        lambda h: h["controller"].update({"class": "multiped_lite.files:Path"}),
+        "no controller",
+    ),
+    (
+        "class-v1",
+        lambda h: h.update(version=1),
+        "unknown class 'multiped_lite.*version 1.*QLearning",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    "change, words", [c[1:] for c in BAD_HEADERS], ids=[c[0] for c in BAD_HEADERS]
+)
+def test_a_bad_config_or_class_is_refused_naming_the_file(runs, tmp_path, change, words):
+    bad = _rewrite(runs[1], tmp_path / "bad.npz", change)
+    with pytest.raises(CheckpointError, match=words) as e:
+        read_checkpoint(bad)
+    assert str(bad) in str(e.value)
+    with pytest.raises(CheckpointError):
+        checkpoint_config(bad)
+
+
+def test_a_config_of_another_run_is_refused_before_training():
+    env = make_env("bullet", spec=SPEC, cycle_rule="return")
+    q = QLearning("SLSL", random_state=4)
+    for config, words in [
+        (CONFIG.replace(seed=3), "config seed=3 is not the run's seed 2"),
+        (CONFIG.replace(ticks=50), "config ticks=50"),
+        (CONFIG.replace(sim="lite"), "config sim='lite'"),
+        (CONFIG.replace(pattern="SL"), "config pattern='SL'"),
+        (CONFIG.replace(env={"cycle_rule": "start"}), "config env cycle_rule='start'"),
+    ]:
+        with pytest.raises(ValueError, match=words):
+            train(env, q, 130, seed=2, config=config)
+    with pytest.raises(TypeError, match="config must be"):
+        train(env, q, 130, seed=2, config=CONFIG.to_dict())
+    assert env.unwrapped.tick == 0, "refused before the first tick"
+
+
+def test_a_controller_that_cannot_be_checkpointed_is_refused_before_the_run(tmp_path):
+    class Mine(QLearning):  # not the package's: a checkpoint could not load it back
+        pass
+
+    env = make_env("lite", spec=SPEC)
+    with pytest.raises(
+        TypeError, match="Mine cannot be checkpointed.*only the multiped_lite package"
+    ):
+        train(env, Mine("SLSL"), 20, checkpoint_path=tmp_path / "c.npz", checkpoint_every=5)
+    assert env.unwrapped.tick == 0 and list(tmp_path.iterdir()) == []
+    assert train(env, Mine("SLSL"), 20, eval_every=0).ticks == 20  # without checkpoints: fine

@@ -4,10 +4,12 @@ import json
 
 import pytest
 
-from multiped_lite.benchmark import markdown_table, run_benchmark
 from multiped_lite.cli import main
-from multiped_lite.experiment import make_network, reproduce, rule_counts, rules_markdown
-from multiped_lite.robot import RobotSpec
+from multiped_lite.config import KIT
+from multiped_lite.experiments import build, reproduce
+from multiped_lite.experiments.artefacts import rules_markdown
+from multiped_lite.experiments.benchmark import markdown_table, run_benchmark
+from multiped_lite.experiments.core import TIMINGS, rule_counts
 
 
 @pytest.fixture(autouse=True)
@@ -59,12 +61,11 @@ def test_reproduce_without_animation_removes_an_earlier_runs_gif(tmp_path):
 
 
 def test_rule_table_and_counts():
-    spec = RobotSpec(pattern="SLSL")
-    net = make_network(spec, "kit", 0)
+    _, net = build(KIT.replace(pattern="SLSL"))
     assert rule_counts(net.rules_) == {"general": 0, "type": {}, "module": {}}
     assert rules_markdown(net.rules_).startswith("| id | scope |")
     with pytest.raises(ValueError, match="unknown variant"):
-        make_network(spec, "magic")
+        reproduce(variant="magic", out=None)
 
 
 def test_benchmark_is_independent_of_parallelism(tmp_path):
@@ -81,7 +82,7 @@ def test_benchmark_is_independent_of_parallelism(tmp_path):
     two = run_benchmark(workers=2, out=tmp_path, **kw)
 
     def strip(rows):  # timings differ from run to run, nothing else may
-        return [{k: v for k, v in r.items() if not k.endswith("ms_per_tick")} for r in rows]
+        return [{k: v for k, v in r.items() if k not in TIMINGS} for r in rows]
 
     assert strip(one["runs"]) == strip(two["runs"])
     assert {(r["method"], r["seed"]) for r in one["runs"]} == {

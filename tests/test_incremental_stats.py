@@ -5,9 +5,10 @@ import pytest
 from scipy import stats
 
 from multiped_lite.logic import Experience, SPISearch, Vocabulary
-from multiped_lite.logic.neuron import LogicNetwork
-from multiped_lite.logic.spi import EvidenceTable
-from multiped_lite.logic.statistics import CycleStatistics, _mid_ranks
+from multiped_lite.logic.cells import mid_ranks
+from multiped_lite.logic.network import LogicNetwork
+from multiped_lite.logic.statistics import CycleStatistics
+from multiped_lite.logic.table import EvidenceTable
 
 PATTERN = "SLSL"
 
@@ -51,14 +52,12 @@ def _final(seed, **kw):
 
 def _recorded(ticks=300, **overrides):
     """The experience of a short training run of the kit learner on the lite robot."""
+    from multiped_lite.config import KIT
     from multiped_lite.env import make_env
-    from multiped_lite.experiment import VARIANTS, make_network
-    from multiped_lite.robot import RobotSpec
     from multiped_lite.train import train
 
-    spec = RobotSpec(pattern="SLSLSL")
-    env = make_env("lite", spec=spec, **VARIANTS["kit"]["env"])
-    net = make_network(spec, "kit", 1, **overrides)
+    env = make_env("lite", spec=KIT.spec, **KIT.env.options())
+    net = LogicNetwork("SLSLSL", 3, config=KIT.learner, random_state=1, **overrides)
     train(env, net, ticks, seed=1, eval_every=10**9)
     return net
 
@@ -115,7 +114,7 @@ def test_cycle_evidence_equals_evidence_table(test, evidence, kw):
     _assert_matches_table(voc, exp, test, evidence, np.random.default_rng(0))
 
 
-@pytest.mark.parametrize("overrides", [{}, {"variant_credit": "variant", "window": 900}])
+@pytest.mark.parametrize("overrides", [{}, {"variant_scope": "both", "window": 900}])
 def test_cycle_evidence_equals_evidence_table_on_a_recorded_run(overrides):
     net = _recorded(**overrides)
     rng = np.random.default_rng(1)
@@ -210,7 +209,7 @@ def test_mid_ranks_are_rankdata():
     rng = np.random.default_rng(0)
     r = np.round(rng.normal(size=40), 1)
     w = rng.integers(1, 5, 40)
-    assert np.array_equal(_mid_ranks(r, w), stats.rankdata(np.repeat(r, w))[np.cumsum(w) - 1])
+    assert np.array_equal(mid_ranks(r, w), stats.rankdata(np.repeat(r, w))[np.cumsum(w) - 1])
 
 
 def test_resumed_network_rebuilds_its_statistics_and_continues_bitwise(drive):

@@ -8,9 +8,10 @@ ends lower (benchmarks/results has the figures over seeds)."""
 import numpy as np
 import pytest
 
-from multiped_lite import RobotSpec, make_env
+from multiped_lite import RobotSpec
 from multiped_lite.baselines.oracle import oracle
-from multiped_lite.experiment import VARIANTS, make_network
+from multiped_lite.config import KIT
+from multiped_lite.experiments import build
 from multiped_lite.logic.predicates import NeuronPredicate, TypePredicate
 from multiped_lite.train import train
 
@@ -19,9 +20,8 @@ SPEC = RobotSpec()
 
 @pytest.fixture(scope="module")
 def run():
-    env = make_env("bullet", spec=SPEC, **VARIANTS["kit"]["env"])
     # gait variants per type and per single module: module-specific rules can appear
-    net = make_network(SPEC, "kit", seed=0, variant_scope="both")
+    env, net = build(KIT.replace(sim="bullet", learner={"variant_scope": "both"}))
     res = train(env, net, 1000, seed=0, eval_every=100)
     env.close()
     return net, res

@@ -2,7 +2,10 @@
 must give the same numbers (issue 14's "behaviour is kept").
 
 The pinned values are in ``tests/data/pinned_runs.json``, written by the code before the
-refactoring. A deliberate change of behaviour regenerates them:
+refactoring (issue 14); the runs are built from the presets through
+`multiped_lite.experiments` (``train_run``, ``adapt(config=...)``), and every pinned field
+must come out equal (a summary may gain fields). A deliberate change of behaviour
+regenerates them:
 
     MULTIPED_REPIN=1 .venv/bin/python -m pytest tests/test_pinned_runs.py
 
@@ -43,44 +46,32 @@ def _digest(*arrays: np.ndarray) -> str:
 
 
 def _train_run(sim: str, seed: int, variant: str) -> dict:
-    from multiped_lite import make_env
-    from multiped_lite.experiment import VARIANTS, make_network, rule_counts
+    from multiped_lite.config import preset
+    from multiped_lite.experiments.core import Summary, env_of, train_run
     from multiped_lite.policy import evaluate
-    from multiped_lite.robot import RobotSpec
-    from multiped_lite.train import train
 
-    spec = RobotSpec(pattern="SLSLSL")
-    env_opts = VARIANTS[variant]["env"]
-    env = make_env(sim, spec=spec, **env_opts)
-    net = make_network(spec, variant, seed)
-    res = train(env, net, 1500, seed=seed, eval_every=50, progress=False)
-    final = evaluate(make_env(sim, spec=spec, **env_opts), net.greedy_action)
-    counts = rule_counts(net.rules_)
+    exp = preset(variant).replace(sim=sim, seed=seed)
+    assert (exp.pattern, exp.ticks, exp.eval_every, exp.faults) == ("SLSLSL", 1500, 50, ())
+    net, res = train_run(exp, progress=False)
+    final = evaluate(env_of(exp), net.greedy_action)
+    s = Summary.of(exp, res.greedy, final=final.bl_per_s, controller=net, result=res)
     return {
-        "final_bl_per_s": final.bl_per_s,
+        "final_bl_per_s": s.final_bl_per_s,
         "walked_bl_per_s_last_200": res.walked_bl_per_s(200),
-        "cycles_closed": len(res.cycles),
-        "rules": [counts["general"], counts["type"], counts["module"]],
-        "greedy_curve": [list(g) for g in res.greedy],
+        "cycles_closed": s.cycles_closed,
+        "rules": [s.rules_general, s.rules_specific["type"], s.rules_specific["module"]],
+        "greedy_curve": [list(g) for g in s.greedy_curve],
         "history": _digest(res.obs, res.actions, res.forward_m),
     }
 
 
 def _adapt_run() -> dict:
-    from multiped_lite.adapt import adapt
+    from multiped_lite.config import KIT
+    from multiped_lite.experiments import adapt
 
-    s = adapt(
-        "lite",
-        "SLSLSL",
-        "reverse:4",
-        1500,
-        3000,
-        0,
-        out=None,
-        healthy_bl_per_s=0.15,
-        faulty_bl_per_s=0.15,
-        progress=False,
-    )
+    exp = KIT.replace(ticks=3000, faults={1500: ["reverse:4"]})
+    s = adapt(config=exp, out=None, healthy_bl_per_s=0.15, faulty_bl_per_s=0.15, progress=False)
+    assert s["config"] == exp.to_dict()
     drop = {"wall_s", "controller_ms_per_tick", "sim_ms_per_tick"}
     return json.loads(json.dumps({k: v for k, v in s.items() if k not in drop}))
 
@@ -93,7 +84,10 @@ def _check(key: str, got: dict) -> None:
         PINS.write_text(json.dumps(pins, indent=1, sort_keys=True) + "\n")
         return
     assert key in pins, f"no pinned values for {key}: run with MULTIPED_REPIN=1"
-    assert json.loads(json.dumps(got)) == pins[key]
+    got = json.loads(json.dumps(got))
+    missing = sorted(set(pins[key]) - set(got))
+    assert not missing, f"{key}: the run no longer gives {missing}"
+    assert {k: got[k] for k in pins[key]} == pins[key]  # (a summary may gain fields)
 
 
 @pytest.mark.parametrize("key, sim, seed, variant", RUNS, ids=[r[0] for r in RUNS])

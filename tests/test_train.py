@@ -31,3 +31,26 @@ def test_ticks_to_target_needs_the_speed_to_stay():
     assert r.ticks_to(0.85) == 200
     assert r.ticks_to(0.05) == 50
     assert r.ticks_to(2.0) is None
+
+
+def test_a_controller_is_checked_against_the_protocol_and_the_robot():
+    env = make_env("lite")
+
+    class NoCycles:
+        def act(self, obs, tick):
+            return np.zeros(6, dtype=np.int64)
+
+    with pytest.raises(TypeError, match=r"has no method observe_cycle\(\)"):
+        train(env, NoCycles(), 10)
+    with pytest.raises(ValueError, match="controller for robot 'SL' with 3 levels cannot drive"):
+        train(env, QLearning("SL"), 10)
+
+
+def test_the_config_of_a_run_is_kept_on_its_result():
+    from multiped_lite.config import KIT
+
+    config = KIT.replace(pattern="SL", ticks=30, eval_every=0)
+    env = make_env("lite", spec=config.spec, **config.env.options())
+    res = train(env, QLearning("SL", random_state=0), 30, eval_every=0, config=config)
+    assert res.config is config and res.extended(40).config is config
+    assert train(env, QLearning("SL"), 30, eval_every=0).config is None

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from multiped_lite.config import KIT
 from multiped_lite.env import make_env
-from multiped_lite.experiment import VARIANTS, make_network
 from multiped_lite.logic import LogicNetwork, RuleSet
 from multiped_lite.logic.synthetic import planted_experience
 from multiped_lite.robot import RobotSpec
@@ -39,11 +39,15 @@ def typed():
     return net.fit(exp), exp
 
 
+def _kit_network(spec):
+    return LogicNetwork(spec.pattern, spec.n_levels, config=KIT.learner, random_state=0)
+
+
 @pytest.fixture(scope="module")
 def dashboard():
     spec = RobotSpec()
-    env = make_env("lite", spec=spec, **VARIANTS["kit"]["env"])
-    dash = TrainingDashboard(env, make_network(spec, "kit", 0), seed=0, eval_every=100)
+    env = make_env("lite", spec=spec, **KIT.env.options())
+    dash = TrainingDashboard(env, _kit_network(spec), seed=0, eval_every=100)
     res = dash.run(300, update_every=100)
     return dash, res
 
@@ -162,8 +166,8 @@ def test_module_view_matches_greedy_action(planted):
 def test_dashboard_is_train_and_updates(dashboard):
     dash, res = dashboard
     spec = RobotSpec()
-    env = make_env("lite", spec=spec, **VARIANTS["kit"]["env"])
-    ref = train(env, make_network(spec, "kit", 0), 300, seed=0, eval_every=100)
+    env = make_env("lite", spec=spec, **KIT.env.options())
+    ref = train(env, _kit_network(spec), 300, seed=0, eval_every=100)
     assert np.array_equal(res.actions, ref.actions) and np.array_equal(res.obs, ref.obs)
     assert np.array_equal(res.forward_m, ref.forward_m) and res.greedy == ref.greedy
     assert res.cycles == ref.cycles and res.rules_first_seen == ref.rules_first_seen

@@ -15,6 +15,7 @@ import numpy as np
 
 from multiped_lite.baselines.simple import check_fraction
 from multiped_lite.limits import MAX_TICKS, check_int
+from multiped_lite.train import check_env
 
 
 @dataclass
@@ -59,8 +60,6 @@ def evolve(
 ) -> EvolutionResult:
     """Run a (μ, λ)-ES until `budget_ticks` simulated ticks are used (from random tables, or
     from `parents`, which are evaluated again first: the robot may have changed)."""
-    from multiped_lite.train import check_env
-
     spec = check_env(env).robot
     k, n = spec.n_levels, spec.n_modules
     check_int(budget_ticks, "budget_ticks", 1, MAX_TICKS)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from multiped_lite.baselines.simple import check_fraction, check_learner
-from multiped_lite.limits import MAX_TICKS, check_int
+from multiped_lite.limits import MAX_TICKS, check_choice, check_int
 
 STAGES = ("settle", "measure")
 
@@ -160,8 +160,7 @@ class HillClimb:
         self.rng_.bit_generator.state = state["rng"]
         self.value_ = state["value"]
         self.n_trials_, self.n_adopted_ = int(state["n_trials"]), int(state["n_adopted"])
-        if state["stage"] not in STAGES:
-            raise ValueError(f"unknown hill-climb stage {state['stage']!r}")
+        check_choice(state["stage"], "hill-climb stage", STAGES)
         self._stage, self._left, self._sum = state["stage"], int(state["left"]), state["sum"]
         self._phases = [tuple(p) for p in state["phases"]]
         self._last_phases = [tuple(p) for p in state["last_phases"]]

@@ -15,7 +15,7 @@ import itertools
 import numpy as np
 
 from multiped_lite.baselines.simple import check_fraction, check_learner, check_positive
-from multiped_lite.limits import check_int
+from multiped_lite.limits import check_choice, check_int
 
 MODES = ("independent", "joint")
 REWARDS = ("progress", "cycle")
@@ -38,10 +38,8 @@ class QLearning:
         max_joint_actions: int = 4096,
         random_state: int | None = None,
     ) -> None:
-        if mode not in MODES:
-            raise ValueError(f"mode={mode!r}: use one of {MODES}")
-        if reward not in REWARDS:
-            raise ValueError(f"reward={reward!r}: use one of {REWARDS}")
+        check_choice(mode, "mode", MODES)
+        check_choice(reward, "reward", REWARDS)
         check_learner(pattern, n_levels, random_state)
         for name, v in (("alpha", alpha), ("gamma", gamma), ("epsilon", epsilon)):
             check_fraction(v, name)

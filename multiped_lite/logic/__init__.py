@@ -14,7 +14,9 @@ Typical use::
 
 from .experience import Experience
 from .formats import FormatError
-from .neuron import Decision, LogicNetwork, LogicNeuron
+from .network import LogicNetwork
+from .neuron import Decision, LogicNeuron
+from .options import LearnerConfig
 from .predicates import (
     InputPredicate,
     NeuronPredicate,
@@ -30,6 +32,7 @@ __all__ = [
     "Experience",
     "FormatError",
     "InputPredicate",
+    "LearnerConfig",
     "LogicNetwork",
     "LogicNeuron",
     "NeuronPredicate",

@@ -299,7 +299,7 @@ class Experience:
     @property
     def cycle(self) -> np.ndarray:
         """Cycle id (unit of shared reward) of each record, -1 while unrewarded, -2 never
-        (no evidence: not the changed output of a gait variant's cycle)."""
+        (no evidence: left out by ``assign_reward(..., only=...)``)."""
         return self._cycle[self._start : self._stop]
 
     @property
@@ -316,6 +316,11 @@ class Experience:
         """Number of distinct reward units (cycles) among the kept records."""
         c = self.cycle
         return int(np.unique(c[c >= 0]).size)
+
+    @property
+    def next_cycle(self) -> int:
+        """The id the next rewarded cycle gets (ids below it are taken; read-only)."""
+        return self._next_cycle
 
     @property
     def last_tick(self) -> int | None:
@@ -547,7 +552,8 @@ class Experience:
 
     # ------------------------------------------------------------------ io
     def state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        """(JSON-able header, column arrays): everything needed to rebuild it exactly."""
+        """(JSON-able header, column arrays): everything needed to rebuild it exactly (a
+        snapshot: copies, which later records do not change)."""
         header: dict[str, Any] = {
             "n_inputs": self.n_inputs,
             "window": self.window,
@@ -557,7 +563,7 @@ class Experience:
             "pattern": self.pattern,
             "n_levels": self.n_levels,
         }
-        return header, {k: np.ascontiguousarray(v) for k, v in self.columns().items()}
+        return header, {k: np.array(v, order="C", copy=True) for k, v in self.columns().items()}
 
     @classmethod
     def from_state(

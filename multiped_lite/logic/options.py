@@ -38,8 +38,8 @@ from multiped_lite.limits import (
     check_real,
 )
 
+from .cells import EVIDENCE
 from .significance import TESTS
-from .statistics import EVIDENCE
 
 __all__ = [
     "SearchConfig",
@@ -53,6 +53,8 @@ __all__ = [
     "GREEDY_FALLBACKS",
     "SEPARATE_ON",
     "OUTPUT_SYMBOLS",
+    "REMOVED_OPTIONS",
+    "removed_option",
 ]
 
 EXPLORATION = ("neuron", "type", "gait")
@@ -62,6 +64,36 @@ SEPARATE_ON = ("never", "mismatch")
 OUTPUT_SYMBOLS = ("typed", "shared")
 MAX_WINDOW_TICKS = 100_000
 """The longest mismatch window (the ring holds that many ticks of every module)."""
+
+REMOVED_OPTIONS: dict[str, Any] = {
+    "gait_mode": "phase",
+    "variant_order": "random",
+    "variant_credit": "all",
+    "decide_on": "estimate",
+    "clock_group": False,
+    "recent_records": None,  # (any value: it acted only with decide_on="recent")
+}
+"""Options that lost every measurement and were removed (docs/learner.md, "Options that were
+removed"), with the default they had: parameters saved before (``get_params``, checkpoints)
+still load when they hold it; another value is a ValueError."""
+
+
+def removed_option(name: str, value, what: str = "") -> ValueError:
+    """The error for a removed option used with a value other than its old default."""
+    where = f" ({what})" if what else ""
+    return ValueError(
+        f"{name}={value!r}{where}: the option {name} was removed (it never beat the default; "
+        "its measured results are in docs/learner.md, 'Options that were removed')"
+    )
+
+
+def _check_removed(name: str, value) -> None:
+    old = REMOVED_OPTIONS[name]
+    if old is None:
+        return
+    kind = (bool, np.bool_) if isinstance(old, bool) else str
+    if not isinstance(value, kind) or value != old:
+        raise removed_option(name, value)
 
 
 def _plain(value):
@@ -82,7 +114,8 @@ class SearchConfig:
     alpha: float = 0.05
     """Level of that test, in (0, 1): a refinement is accepted when p < alpha."""
     min_support: float = 4
-    """Least evidence (in units of ``evidence``) a rule needs on each side of the test."""
+    """Least support a refinement needs to be tested: its effective number of independent
+    cycles (with ``evidence="record"``: its records)."""
     evidence: str = "cycle"
     """Unit of evidence: ``"cycle"`` (the records of one step cycle count once, the kit) or
     ``"record"`` (every record counts, the paper's literal reading)."""
@@ -207,11 +240,15 @@ class LearnerConfig:
     def replace(self, **options) -> LearnerConfig:
         """This config with options changed, given flat as ``LogicNetwork`` takes them
         (``alpha=0.1``, ``exploration="type"``, ``separate_on="mismatch"``...) or as whole
-        parts (``search=SearchConfig(...)``); an unknown name is a TypeError listing them."""
+        parts (``search=SearchConfig(...)``); an unknown name is a TypeError listing them.
+        A removed option (:data:`REMOVED_OPTIONS`) at its old default is ignored."""
         top, parts = {}, {}
         for name, value in options.items():
             if name in ("search", "exploration", "separation") and dataclasses.is_dataclass(value):
                 top[name] = value
+                continue
+            if name in REMOVED_OPTIONS:
+                _check_removed(name, value)
                 continue
             where = FLAT_OPTIONS.get(name)
             if where is None:

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from multiped_lite.limits import check_int
+from multiped_lite.limits import check_choice, check_int
 
 from .formats import MAX_CODES
 
@@ -201,6 +201,20 @@ def default_symbols(module_type: str, n_levels: int) -> tuple[str, ...]:
     return (first, *[f"mid{k}" for k in range(1, n_levels - 1)], last)
 
 
+def _input_sizes(input_sizes, n_levels: int) -> tuple[int, ...]:
+    """The input sizes (default: two inputs of ``n_levels`` values), each checked."""
+    if input_sizes is None:
+        input_sizes = (n_levels, n_levels)
+    if isinstance(input_sizes, str) or not isinstance(input_sizes, Sequence | np.ndarray):
+        raise TypeError(f"input_sizes={input_sizes!r} must be a sequence of positive ints")
+    sizes = tuple(
+        check_int(s, f"input_sizes[{k}]", 1, MAX_CODES) for k, s in enumerate(input_sizes)
+    )
+    if not 0 < len(sizes) <= MAX_CODES:
+        raise ValueError(f"input_sizes={input_sizes!r} must be a non-empty sequence")
+    return sizes
+
+
 class Vocabulary:
     """The predicate sets X, Y, P (and optionally type predicates) of one network.
 
@@ -231,16 +245,7 @@ class Vocabulary:
             raise ValueError(f"pattern={pattern!r} must be a non-empty string such as 'SLSLSL'")
         self.pattern = pattern
         self.n_levels = check_int(n_levels, "n_levels", 2, MAX_CODES)
-        if input_sizes is None:
-            input_sizes = (self.n_levels, self.n_levels)
-        if isinstance(input_sizes, str) or not isinstance(input_sizes, Sequence | np.ndarray):
-            raise TypeError(f"input_sizes={input_sizes!r} must be a sequence of positive ints")
-        sizes = tuple(
-            check_int(s, f"input_sizes[{k}]", 1, MAX_CODES) for k, s in enumerate(input_sizes)
-        )
-        if not 0 < len(sizes) <= MAX_CODES:
-            raise ValueError(f"input_sizes={input_sizes!r} must be a non-empty sequence")
-        self.input_sizes = sizes
+        self.input_sizes = sizes = _input_sizes(input_sizes, self.n_levels)
         self.type_predicates_enabled = bool(type_predicates)
         self.neuron_predicates_enabled = bool(neuron_predicates)
         self.output_symbols_spec = output_symbols
@@ -252,10 +257,15 @@ class Vocabulary:
             )
         ):
             raise ValueError("input_labels needs one entry (None or a label per value) per input")
-
         self.module_types: tuple[str, ...] = tuple(dict.fromkeys(pattern))
         self.neuron_types: tuple[str, ...] = tuple(pattern)
         self.type_codes = np.array([self.module_types.index(t) for t in pattern], dtype=np.int16)
+        self._set_symbols(output_symbols)
+        self._set_predicates()
+
+    def _set_symbols(self, output_symbols) -> None:
+        """The output symbols per type and their table (symbol id of neuron i, level l)."""
+        pattern = self.pattern
         per_type = self._symbols_per_type(output_symbols)
         # qualify symbols spelled alike in different types, so that they stay distinct
         count: dict[str, set[str]] = {}
@@ -284,6 +294,10 @@ class Vocabulary:
         self.symbol_levels: dict[str, int] = {
             s: lv for syms in self.type_symbols.values() for lv, s in enumerate(syms)
         }
+
+    def _set_predicates(self) -> None:
+        """The predicate sets: output, input, neuron and type predicates."""
+        sizes = self.input_sizes
         self.output_predicates = tuple(
             OutputPredicate(s, self.symbol_levels[s]) for s in self.symbols
         )
@@ -348,24 +362,22 @@ class Vocabulary:
         return level
 
     def _symbols_per_type(self, spec) -> dict[str, tuple[str, ...]]:
+        if not isinstance(spec, Mapping):
+            check_choice(spec, "output_symbols", ("typed", "shared"), " (or a mapping)")
         if spec == "typed":
             return {t: default_symbols(t, self.n_levels) for t in self.module_types}
         if spec == "shared":
             syms = tuple(f"y{k}" for k in range(self.n_levels))
             return {t: syms for t in self.module_types}
-        if isinstance(spec, Mapping):
-            out = {}
-            for t in self.module_types:
-                if t not in spec:
-                    raise ValueError(f"output_symbols has no entry for module type {t!r}")
-                syms = tuple(str(s) for s in spec[t])
-                if len(syms) != self.n_levels or len(set(syms)) != len(syms):
-                    raise ValueError(
-                        f"output_symbols[{t!r}] needs {self.n_levels} distinct symbols"
-                    )
-                out[t] = syms
-            return out
-        raise ValueError("output_symbols must be 'typed', 'shared' or a mapping")
+        out = {}  # a mapping type -> symbols
+        for t in self.module_types:
+            if t not in spec:
+                raise ValueError(f"output_symbols has no entry for module type {t!r}")
+            syms = tuple(str(s) for s in spec[t])
+            if len(syms) != self.n_levels or len(set(syms)) != len(syms):
+                raise ValueError(f"output_symbols[{t!r}] needs {self.n_levels} distinct symbols")
+            out[t] = syms
+        return out
 
     def _label(self, k: int, v: int) -> str | None:
         if self.input_labels is None or self.input_labels[k] is None:

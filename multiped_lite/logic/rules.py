@@ -5,9 +5,9 @@ output predicate ``output(i) = y``; ``r`` (the *estimate*) is the mean reward of
 rewarded records where premise and conclusion hold. A rule without a neuron predicate is
 *general* (its statistics pool all neurons that have the output symbol); with ``i = j`` it
 is *specific* to module j. The roots of the tree are the most general rules ``∀i (Y(i) → r)``
-(no premise) and, for a module kept apart from its type (``SPISearch(separate=...)``), its
-own roots ``∀i (i=j, Y(i) → r)`` (``root=True``); every other rule in a :class:`RuleSet`
-was accepted by the SPI search and links to the parent it refined.
+(no premise) and, for a module kept apart from its type (``SPISearch.fit(...,
+separate=...)``), its own roots ``∀i (i=j, Y(i) → r)`` (``root=True``); every other rule in
+a :class:`RuleSet` was accepted by the SPI search and links to the parent it refined.
 """
 
 from __future__ import annotations

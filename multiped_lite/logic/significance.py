@@ -30,6 +30,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy import stats
 
+from multiped_lite.limits import check_choice
+
 __all__ = ["TESTS", "GroupComparison", "compare_groups", "compare_sums"]
 
 TESTS = ("mannwhitney", "welch", "fisher")
@@ -77,8 +79,7 @@ def compare_groups(
     ``shift`` is the value added back to means (the centering constant, used by Fisher).
     ``rows``: compute p-values only for these rows (others get p = 1).
     """
-    if test not in TESTS:
-        raise ValueError(f"test must be one of {TESTS}, got {test!r}")
+    check_choice(test, "test", TESTS)
     n1, n0 = K1 @ cnt, K0 @ cnt
     S1nn, S1vv, S1vn = (mask_product(K1, G) for G in (G_nn, G_vv, G_vn))
     S0nn, S0vn = mask_product(K0, G_nn), mask_product(K0, G_vn)
@@ -112,8 +113,7 @@ def compare_sums(
     ``q = (Σ_c n1², Σ_c n0², Σ_c n1 n0)``, ``b = (Σ_c s1 n1, Σ_c s0 n0, Σ_c s1 n0,
     Σ_c s0 n1)``, ``a = (Σ_c s1², Σ_c s0², Σ_c s1 s0)``; arrays over the compared rows.
     """
-    if test not in TESTS:
-        raise ValueError(f"test must be one of {TESTS}, got {test!r}")
+    check_choice(test, "test", TESTS)
     q11, q00, q10 = q
     b11, b00, b10, b01 = b
     a11, a00, a10 = a

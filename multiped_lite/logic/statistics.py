@@ -27,13 +27,20 @@ from itertools import pairwise
 
 import numpy as np
 
+from .cells import (
+    CellMasks,
+    cell_keys,
+    cell_space,
+    check_options,
+    check_records,
+    test_values,
+)
 from .experience import Experience
-from .predicates import NeuronPredicate, OutputPredicate, Predicate, Vocabulary
-from .significance import TESTS, GroupComparison, compare_sums
+from .predicates import Vocabulary
+from .significance import GroupComparison, compare_sums
 
-__all__ = ["CellMasks", "CycleStatistics", "CycleEvidence", "Split", "check_records"]
+__all__ = ["CycleStatistics", "CycleEvidence", "Split"]
 
-EVIDENCE = ("cycle", "record")
 _DENSE_SPACE = 1 << 22  # cell keys up to this are mapped with an array, beyond with a dict
 _MAX_MASKS = 50_000  # rule masks kept across fits
 
@@ -154,7 +161,7 @@ class CycleStatistics:
         self._first = self._last = -1  # absolute index (n_dropped + position) of the first
         # and last included record
         self.n_records = 0
-        self.space = voc.n_neurons * voc.n_input_combos * voc.n_levels
+        self.space = cell_space(voc)
         self._slot_of: np.ndarray | dict = (
             np.full(self.space, -1, np.int64) if self.space <= _DENSE_SPACE else {}
         )
@@ -168,7 +175,7 @@ class CycleStatistics:
         self.patterns = [_Patterns() for _ in voc.symbols]
         self._order: np.ndarray | None = None  # slots in cell-key order
         self.mask_cache: dict = {}  # rule key -> float cell mask, valid while cells stay
-        self.separate: tuple[int, ...] = ()  # who was kept apart when the masks were made
+        self._mask_separate: tuple[int, ...] = ()  # who was kept apart when they were made
 
     @property
     def n_cells(self) -> int:
@@ -201,7 +208,7 @@ class CycleStatistics:
             if same:
                 if len(new):
                     self._add(exp, new)
-                self._next_cycle = exp._next_cycle
+                self._next_cycle = exp.next_cycle
                 return
         self._rebuild(exp)
 
@@ -212,7 +219,7 @@ class CycleStatistics:
         pos = np.flatnonzero(exp.cycle >= 0)
         if len(pos):
             self._add(exp, pos)
-        self._next_cycle = exp._next_cycle
+        self._next_cycle = exp.next_cycle
 
     def _add(self, exp: Experience, pos: np.ndarray) -> None:
         """Add the rewarded records at positions ``pos`` (record order; whole cycles)."""
@@ -223,12 +230,7 @@ class CycleStatistics:
         reward = exp.reward[pos]
         ids = exp.cycle[pos]
         check_records(voc, neuron, inputs, level)
-        # cell key = ((neuron * s1 + x1) * s2 + x2 ...) * L + level (as EvidenceTable)
-        key = neuron.copy()
-        for k, s in enumerate(voc.input_sizes):
-            key = key * s + inputs[:, k]
-        key = key * voc.n_levels + level
-        slots = self._slots(key)
+        slots = self._slots(cell_keys(voc, neuron, inputs, level))
         # cycles in id order (a rebuild may meet them out of record order)
         _, first, inv = np.unique(ids, return_index=True, return_inverse=True)
         c0 = self.n_cycles
@@ -299,95 +301,31 @@ class CycleStatistics:
         return slots
 
     def cell_order(self) -> np.ndarray:
-        """The slots in cell-key order (the cell order of :class:`~.spi.EvidenceTable`)."""
+        """The slots in cell-key order (the cell order of :class:`~.table.EvidenceTable`)."""
         if self._order is None:
             self._order = np.argsort(self.slot_key.view, kind="stable")
         return self._order
 
+    def masks_for(self, separate: tuple[int, ...]) -> dict:
+        """The rule masks kept across fits, for these neurons kept apart (the masks of
+        others are dropped)."""
+        if separate != self._mask_separate:
+            self.mask_cache.clear()
+            self._mask_separate = separate
+        return self.mask_cache
+
     # ------------------------------------------------------------------ per fit
     def evidence(
-        self, test: str = "mannwhitney", evidence: str = "cycle", binarize_at=None
+        self, test: str = "mannwhitney", evidence: str = "cycle", binarize_at=None, separate=()
     ) -> CycleEvidence:
-        """The statistics of one fit (test values of the current rewards)."""
-        return CycleEvidence(self, test, evidence, binarize_at)
-
-
-def check_records(voc: Vocabulary, neuron, inputs, level) -> None:
-    """Rewarded records (non-empty columns) of neurons, inputs and levels `voc` knows."""
-    if neuron.min() < 0 or neuron.max() >= voc.n_neurons:
-        j = int(neuron.min() if neuron.min() < 0 else neuron.max())
-        raise ValueError(
-            f"experience has neuron index {j}, outside 0..{voc.n_neurons - 1} of the "
-            f"vocabulary of pattern {voc.pattern!r}"
-        )
-    if level.min() < 0 or level.max() >= voc.n_levels:
-        lv = int(level.min() if level.min() < 0 else level.max())
-        raise ValueError(
-            f"experience has output level {lv}, outside 0..{voc.n_levels - 1} "
-            f"(the vocabulary's {voc.n_levels} levels)"
-        )
-    if inputs.min() < 0 or np.any(inputs.max(axis=0) >= np.array(voc.input_sizes)):
-        lo, hi = inputs.min(axis=0).tolist(), inputs.max(axis=0).tolist()
-        raise ValueError(
-            f"experience has inputs outside the ranges {voc.input_sizes} (min {lo}, max {hi})"
-        )
-
-
-def check_options(test: str, evidence: str) -> None:
-    """The significance test and the unit of evidence must be known ones."""
-    if test not in TESTS:
-        raise ValueError(f"test must be one of {TESTS}, got {test!r}")
-    if evidence not in EVIDENCE:
-        raise ValueError(f"evidence must be one of {EVIDENCE}, got {evidence!r}")
-
-
-class CellMasks:
-    """Rule masks and estimates over cells, shared by the evidence of a fit (this module's
-    :class:`CycleEvidence` and :class:`~.spi.EvidenceTable`). Needs ``vocabulary``,
-    ``cell_neuron``, ``cell_inputs``, ``cell_symbol``, ``cnt``, ``sum_r`` and a dict
-    ``_pred_masks``."""
-
-    def predicate_mask(self, pred: Predicate) -> np.ndarray:
-        """Boolean mask over cells where ``pred`` holds."""
-        m = self._pred_masks.get(pred)
-        if m is None:
-            m = self.vocabulary.mask(pred, self.cell_neuron, self.cell_inputs, self.cell_symbol)
-            self._pred_masks[pred] = m
-        return m
-
-    separate: tuple[int, ...] = ()  # 0-based neurons kept apart (SPISearch(separate=...))
-
-    def mask(self, premise, conclusion: OutputPredicate) -> np.ndarray:
-        """Cell mask of a rule (premise and conclusion hold); the records of a neuron kept
-        apart count only for rules that name it."""
-        m = self.predicate_mask(conclusion).copy()
-        named = None
-        for p in premise:
-            m &= self.predicate_mask(p)
-            if isinstance(p, NeuronPredicate):
-                named = p.j - 1
-        if self.separate and named is None:
-            m &= ~self._apart_cells()
-        return m
-
-    def _apart_cells(self) -> np.ndarray:
-        """Mask of the cells of the neurons kept apart (cached per ``separate``)."""
-        key = ("apart", self.separate)
-        m = self._pred_masks.get(key)
-        if m is None:
-            m = self._pred_masks[key] = np.isin(self.cell_neuron, self.separate)
-        return m
-
-    def estimate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(records, mean reward) of each row of a (k x cells) 0/1 mask matrix."""
-        n = masks @ self.cnt
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return n, (masks @ self.sum_r) / n
+        """The statistics of one fit (test values of the current rewards; ``separate``: the
+        0-based neurons kept apart)."""
+        return CycleEvidence(self, test, evidence, binarize_at, separate)
 
 
 class CycleEvidence(CellMasks):
     """One fit's view of :class:`CycleStatistics`, with the interface of
-    :class:`~.spi.EvidenceTable` (cells in key order, per-cell sums, estimates, support)
+    :class:`~.table.EvidenceTable` (cells in key order, per-cell sums, estimates, support)
     and :meth:`split` computed from the cycle patterns."""
 
     def __init__(
@@ -396,44 +334,26 @@ class CycleEvidence(CellMasks):
         test: str = "mannwhitney",
         evidence: str = "cycle",
         binarize_at: float | None = None,
+        separate=(),
     ) -> None:
         check_options(test, evidence)
         st = self.statistics = statistics
-        voc = self.vocabulary = st.vocabulary
         self.test, self.evidence = test, evidence
-        order = self.order = st.cell_order()
-        key = st.slot_key.view[order]
+        order = self.slot = st.cell_order()  # cell index -> slot
+        self._set_cells(st.vocabulary, st.slot_key.view[order], separate)
         self.n_records = n = st.n_records
-        self.n_cells = m = len(order)
-        L = voc.n_levels
-        self.cell_level = key % L
-        rest = key // L
-        self.cell_inputs = np.zeros((m, voc.n_inputs), np.int64)
-        for k in range(voc.n_inputs - 1, -1, -1):
-            s = voc.input_sizes[k]
-            self.cell_inputs[:, k] = rest % s
-            rest //= s
-        self.cell_neuron = rest
-        self.cell_symbol = voc.symbol_table[rest, self.cell_level] if m else np.zeros(0, np.int64)
-        self.slot = order
-        self.position = np.empty(m, np.int64)  # slot -> cell index
-        self.position[order] = np.arange(m)
         self.cnt = st.slot_cnt.view[order]
         self.sum_r = st.slot_sum_r.view[order]
         # test values, one per cycle (every record of a cycle has the cycle's reward)
         r = st.cycle_reward.view
         rec_cycle = st.rec_cycle.view
-        if test == "welch":
-            v = r.astype(float)
-        elif test == "mannwhitney":
-            v = _mid_ranks(r, np.bincount(rec_cycle, minlength=len(r))) / max(n, 1)
-        else:
-            thr = float(np.median(r[rec_cycle])) if (binarize_at is None and n) else binarize_at
+        v, thr = test_values(test, r, np.bincount(rec_cycle, minlength=len(r)), binarize_at)
+        if test == "fisher":
             self.threshold = thr
-            v = (r > thr).astype(float) if n else r.astype(float)
         v_rec = v[rec_cycle]
         self.shift = float(v_rec.mean()) if n else 0.0
         vc_rec = v_rec - self.shift
+        m = self.n_cells
         self.sum_v = np.bincount(st.rec_slot.view, weights=vc_rec, minlength=m)[order]
         self._vc = v - self.shift
         if evidence == "record":
@@ -442,13 +362,13 @@ class CycleEvidence(CellMasks):
         else:
             self.n_cycles = st.n_cycles if n else 0
         self._weights: dict[int, np.ndarray] = {}
-        self._pred_masks: dict[Predicate, np.ndarray] = {}
+        self._masks = st.masks_for(self.separate)
 
     # ------------------------------------------------------------------ masks, estimates
     def rule_mask(self, key: tuple) -> np.ndarray:
         """Float cell mask of the rule ``key = (premises, conclusion)``, kept across fits
         while the cells stay the same."""
-        cache = self.statistics.mask_cache
+        cache = self._masks
         m = cache.get(key)
         if m is None:
             if len(cache) >= _MAX_MASKS:
@@ -501,7 +421,7 @@ class CycleEvidence(CellMasks):
 
     def block(self, idx: np.ndarray) -> dict[str, np.ndarray]:
         """Per-cell sums and Gram matrices restricted to the cells ``idx`` (one output
-        symbol), as :meth:`~.spi.EvidenceTable.block` (for inspection and tests)."""
+        symbol), as :meth:`~.table.EvidenceTable.block` (for inspection and tests)."""
         N, w = self._patterns(idx)
         if N is None:
             G = {k: np.diag(x) for k, x in zip(("G_nn", "G_vn", "G_vv"), w, strict=True)}
@@ -547,19 +467,3 @@ class Split:
         p = np.ones(len(self.n1))
         p[rows] = self.compare(rows).p_value
         return p
-
-
-def _mid_ranks(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Mid-rank of each value among ``weights[i]`` copies of every ``values[i]`` (the ranks
-    ``scipy.stats.rankdata`` gives the records, exactly)."""
-    if not len(values):
-        return values.astype(float)
-    o = np.argsort(values, kind="stable")
-    y, w = values[o], weights[o]
-    start = np.r_[True, y[1:] != y[:-1]]
-    grp = np.cumsum(start) - 1
-    total = np.bincount(grp, weights=w)
-    below = np.cumsum(total) - total
-    ranks = np.empty(len(values))
-    ranks[o] = (below + 1 + (total - 1) / 2)[grp]
-    return ranks

@@ -48,6 +48,27 @@ class BodyPose:
     yaw: float
 
 
+@dataclass(frozen=True)
+class LiteSnapshot:
+    """What the drawing of the lite model needs (`LiteSimulator.snapshot`, drawn by
+    `multiped_lite.viz`): the robot in the plane and its vertical support.
+
+    Support points are one per module (its S tips or L feet, both sides together), then the
+    front and back end of the belly. Tips and hips run left, right per module.
+    """
+
+    pose: BodyPose
+    pitch: float  # rad, nose up positive
+    point_x: np.ndarray  # forward offset of each support point from the body centre (m)
+    point_depth: np.ndarray  # its depth below the body centre (m)
+    point_kind: tuple[str, ...]  # "S", "L" or "belly"
+    point_load: np.ndarray  # normal force on it (N)
+    angles: np.ndarray  # limb angle per module (rad)
+    hips_xy: np.ndarray  # (2 n, 2) world positions of the hips
+    tips_xy: np.ndarray  # (2 n, 2) world positions of the limb tips (top view)
+    body_corners: np.ndarray  # (4, 2) world corners of the row of modules
+
+
 class Simulator(abc.ABC):
     """A physics model of the robot behind one interface (`bullet` 3D or `lite` 2.5D)."""
 

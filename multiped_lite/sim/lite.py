@@ -34,7 +34,8 @@ import numpy as np
 import pymunk
 
 from multiped_lite.robot import RobotSpec
-from multiped_lite.sim.base import BodyPose, Simulator, check_image_size
+from multiped_lite.sim.base import BodyPose, LiteSnapshot, Simulator, check_image_size
+from multiped_lite.viz import render_lite
 
 try:  # pymunk's C functions: its property setters cost more than the physics here
     from pymunk._chipmunk import lib as _cp
@@ -70,26 +71,6 @@ def servo_error(e0: np.ndarray, n: np.ndarray | float, max_step: float) -> np.nd
     lin = e0 - n * max_step
     geo = (e0 - m * max_step) * (1.0 - POSITION_GAIN) ** np.maximum(n - m, 0.0)
     return np.where(n <= m, lin, geo)
-
-
-@dataclass(frozen=True)
-class LiteSnapshot:
-    """What the drawing needs: the robot in the plane and its vertical support.
-
-    Support points are one per module (its S tips or L feet, both sides together), then the
-    front and back end of the belly. Tips and hips run left, right per module.
-    """
-
-    pose: BodyPose
-    pitch: float  # rad, nose up positive
-    point_x: np.ndarray  # forward offset of each support point from the body centre (m)
-    point_depth: np.ndarray  # its depth below the body centre (m)
-    point_kind: tuple[str, ...]  # "S", "L" or "belly"
-    point_load: np.ndarray  # normal force on it (N)
-    angles: np.ndarray  # limb angle per module (rad)
-    hips_xy: np.ndarray  # (2 n, 2) world positions of the hips
-    tips_xy: np.ndarray  # (2 n, 2) world positions of the limb tips (top view)
-    body_corners: np.ndarray  # (4, 2) world corners of the row of modules
 
 
 @dataclass
@@ -597,8 +578,6 @@ class LiteSimulator(Simulator):
         )
 
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
-        from multiped_lite.viz import render_lite
-
         self.check_open()
         width, height = check_image_size((width, height), "render (width, height)")
         return render_lite(self.snapshot(), self.spec, width, height)

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from multiped_lite.logic import InputPredicate, NeuronPredicate, OutputPredicate, Rule, RuleSet
-from multiped_lite.logic.neuron import LogicNetwork, LogicNeuron
+from multiped_lite.logic.network import LogicNetwork
+from multiped_lite.logic.neuron import LogicNeuron
 from multiped_lite.logic.predicates import Vocabulary
 from multiped_lite.logic.toys import PhaseToy, SyncToy, run
 
@@ -60,6 +61,11 @@ def test_neuron_exploration():
     lost = LogicNeuron(5, voc, rules, epsilon=0.0, random_state=0)
     ds = [lost.act([2, 2]) for _ in range(100)]  # no rule applies: explore
     assert {d.level for d in ds} == {0, 1, 2} and all(d.reason == "no rule" for d in ds)
+    # a given draw (explore?, which level), as the network's exploration passes it
+    assert greedy.act([0, 0], (0.0, 0.5)).level == 2  # epsilon 0: no exploration
+    d = LogicNeuron(5, voc, rules, epsilon=0.5).act([0, 0], (0.4, 0.1))
+    assert (d.level, d.reason, d.rule) == (0, "explore", None)
+    assert LogicNeuron(5, voc, rules, epsilon=0.5).act([0, 0], (0.6, 0.1)).reason == "rule"
     with pytest.raises(ValueError):
         LogicNeuron(6, voc)
 
@@ -78,7 +84,7 @@ def test_network_records_experience_and_learns_from_cycles():
         net.act([0, 3], 3)
     with pytest.raises(ValueError, match="expected 2 inputs"):
         net.act([0], 3)
-    with pytest.raises(ValueError, match="exploration"):
+    with pytest.raises(ValueError, match="unknown exploration 'boltzmann': use one of"):
         LogicNetwork(exploration="boltzmann")
     assert "LogicNetwork(pattern='SLSLSL'" in repr(net)
 
@@ -158,7 +164,7 @@ def test_fit_on_given_experience_and_rule_history():
 
 @pytest.mark.parametrize(
     "options",
-    [{}, {"variant_scope": "both", "variant_order": "sweep", "variant_credit": "variant"}],
+    [{}, {"variant_scope": "both", "gait_prob": 0.5}, {"exploration": "neuron"}],
 )
 def test_checkpoint_state_resumes_bitwise(tmp_path, options, drive):
     """get_params / state_dict / load_state_dict (the checkpoint protocol of train.py)."""
@@ -186,48 +192,6 @@ def test_checkpoint_state_resumes_bitwise(tmp_path, options, drive):
     assert net.rules_.same_as(twin.rules_)
 
 
-def test_recent_decision_values_are_the_latest_records_mean():
-    net = LogicNetwork(
-        "SL", 2, exploration="type", decide_on="recent", recent_records=3, random_state=0
-    )
-    # ticks 1..6 with input (0, 0): S up, L forward; the last three cycles earn more
-    for t in range(1, 7):
-        net.experience_.record(t, (0, 0), [0, 0])
-        net.experience_.assign_reward(t, t, 0.01 if t <= 3 else 0.04)
-    rules = net.search_.fit(net.experience_).rules_
-    values = net._recent_values(rules)
-    root_up = next(r for r in rules if r.is_root and r.conclusion.symbol == "up")
-    assert values[root_up.id] == pytest.approx(0.04)
-    assert root_up.estimate == pytest.approx(0.025)
-    with pytest.raises(ValueError, match="decide_on"):
-        LogicNetwork("SL", decide_on="latest")
-
-
-def test_clock_group_lets_module_1_explore_alone():
-    net = LogicNetwork("SLS", exploration="type", epsilon=1.0, clock_group=True, random_state=2)
-    assert net.groups_ == ["clock", "L", "S"]
-    acts = np.array([net.act((0, 0), t) for t in range(1, 200)])
-    assert (acts[:, 0] != acts[:, 2]).any(), "module 1 no longer moves with the other S"
-    twin = LogicNetwork(**net.get_params())
-    assert twin.clock_group and twin.groups_ == net.groups_
-
-
-def test_whole_cycle_variant_replays_the_closed_cycle_with_one_change():
-    net = LogicNetwork("SLSL", 3, gait_mode="cycle", gait_prob=1.0, gait_hold=2, random_state=1)
-    played = [net.act((t % 3, (t - 1) % 3), t) for t in range(1, 4)]
-    net.observe_cycle(1, 3, 0.01)
-    table = np.array(net.variant_["table"])
-    changed = np.argwhere(table != np.array(played))
-    assert len({r for r, _ in changed}) == 1, "one tick of the cycle changed"
-    group = net.variant_["type"]
-    assert {int(c) for _, c in changed} == {i for i, g in enumerate(net.groups_) if g == group}
-    replay = [net.act((0, 0), t) for t in range(4, 10)]  # 2 cycles of 3 ticks, open loop
-    assert np.array_equal(np.array(replay), np.vstack([table, table]))
-    assert net.decisions_[0].reason == "gait variant" and net.variant_ is None
-    with pytest.raises(ValueError, match="gait_mode"):
-        LogicNetwork(gait_mode="epoch")
-
-
 def test_greedy_fallback_where_no_rule_applies():
     net = LogicNetwork("SL", 3, random_state=0)
     for t in range(1, 40):  # one phase only: no rule narrower than the roots can win
@@ -242,26 +206,17 @@ def test_greedy_fallback_where_no_rule_applies():
     assert net.greedy_action((2, 2), default_level=-1).tolist() == [-1, -1]
     rest = LogicNetwork("SL", 3, greedy_fallback="level0", random_state=0)
     assert rest.greedy_action((2, 2)).tolist() == [0, 0]
-    with pytest.raises(ValueError, match="greedy_fallback"):
+    with pytest.raises(ValueError, match="unknown greedy_fallback 'guess'"):
         LogicNetwork(greedy_fallback="guess")
 
 
-def _drive(net, env, ticks):
-    obs, _ = env.reset()
-    for t in range(1, ticks + 1):
-        obs, _, _, _, info = env.step(net.act(obs, t))
-        if info["cycle"]:
-            net.observe_cycle(**info["cycle"])
-
-
-def test_module_variants_and_sweep_try_every_single_change():
+def test_module_variants_are_played_by_single_modules():
     env = SyncToy(random_state=3)
     net = LogicNetwork(
         "SLSLSL",
         3,
         env.input_sizes,
         variant_scope="both",
-        variant_order="sweep",
         gait_prob=1.0,
         gait_hold=1,
         random_state=3,
@@ -278,31 +233,5 @@ def test_module_variants_and_sweep_try_every_single_change():
                 seen.add(v["type"])
     assert {"S", "L"} <= seen  # general (per type) variants ...
     assert {f"module {j}" for j in range(1, 7)} & seen  # ... and single-module ones
-    with pytest.raises(ValueError, match="variant_order"):
-        LogicNetwork("SL", 3, variant_order="cyclic")
-    with pytest.raises(ValueError, match="variant_scope"):
+    with pytest.raises(ValueError, match="unknown variant_scope 'all'"):
         LogicNetwork("SL", 3, variant_scope="all")
-    with pytest.raises(ValueError, match="variant_credit"):
-        LogicNetwork("SL", 3, variant_credit="none")
-
-
-def test_variant_credit_rewards_only_the_changed_outputs():
-    env = SyncToy(random_state=4)
-    net = LogicNetwork(
-        "SLSLSL",
-        3,
-        env.input_sizes,
-        variant_credit="variant",
-        gait_prob=0.5,
-        random_state=4,
-    )
-    _drive(net, env, 300)
-    exp = net.experience_
-    cyc, tick, neuron = exp.cycle, exp.tick, exp.neuron
-    assert (cyc == -2).any() and (cyc >= 0).any()
-    # in a cycle with excluded records, the rewarded ones are the variant's players
-    for c in np.unique(cyc[cyc >= 0]):
-        ticks = np.unique(tick[cyc == c])
-        span = (tick >= ticks.min()) & (tick <= ticks.max())
-        if (cyc[span] == -2).any():
-            assert len(np.unique(neuron[cyc == c])) < net.n_neurons

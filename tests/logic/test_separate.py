@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from multiped_lite import RobotSpec, make_env
+from multiped_lite import make_env
 from multiped_lite.checkpoint import resume
-from multiped_lite.experiment import make_network
+from multiped_lite.config import KIT
 from multiped_lite.logic import (
     Experience,
     NeuronPredicate,
@@ -15,7 +15,7 @@ from multiped_lite.logic import (
     SPISearch,
     Vocabulary,
 )
-from multiped_lite.logic.neuron import LogicNetwork
+from multiped_lite.logic.network import LogicNetwork
 from multiped_lite.logic.synthetic import planted_experience
 from multiped_lite.train import train
 from multiped_lite.widgets import RuleInspector
@@ -51,7 +51,7 @@ def test_experience_forgets_one_modules_past_only():
 def test_a_module_kept_apart_learns_from_its_own_records(incremental):
     voc = Vocabulary(**PLANTED_VOC)
     exp = planted_experience(1500, random_state=1)
-    apart = SPISearch(voc, alpha=0.001, separate=[3], incremental=incremental).fit(exp).rules_
+    apart = SPISearch(voc, alpha=0.001, incremental=incremental).fit(exp, separate=[3]).rules_
     others = SPISearch(voc, alpha=0.001, incremental=incremental).fit(_without(exp, 3)).rules_
     # the rules not naming module 4 are exactly those of the robot without module 4
     assert _rules(r for r in apart if r.module != 4) == _rules(others)
@@ -76,9 +76,8 @@ def test_incremental_and_from_scratch_agree_when_a_module_is_kept_apart():
     exp = planted_experience(900, random_state=2)
     inc = SPISearch(voc, alpha=0.01)
     inc.fit(exp)  # statistics built before the separation: the masks must be renewed
-    inc.separate = (3,)
-    a = inc.fit(exp).rules_
-    b = SPISearch(voc, alpha=0.01, separate=[3], incremental=False).fit(exp).rules_
+    a = inc.fit(exp, separate=(3,)).rules_
+    b = SPISearch(voc, alpha=0.01, incremental=False).fit(exp, separate=[3]).rules_
     assert [r.formula for r in a] == [r.formula for r in b]
     assert [r.estimate for r in a] == pytest.approx([r.estimate for r in b], rel=1e-12)
 
@@ -86,9 +85,8 @@ def test_incremental_and_from_scratch_agree_when_a_module_is_kept_apart():
 def test_a_search_that_no_longer_keeps_a_module_apart_is_a_fresh_search():
     voc = Vocabulary(**PLANTED_VOC)
     exp = planted_experience(900, random_state=3)
-    s = SPISearch(voc, alpha=0.01, separate=[3])
-    s.fit(exp)
-    s.separate = ()
+    s = SPISearch(voc, alpha=0.01)
+    s.fit(exp, separate=[3])
     again = s.fit(exp).rules_
     fresh = SPISearch(voc, alpha=0.01).fit(exp).rules_
     assert _rules(again) == _rules(fresh)
@@ -96,8 +94,9 @@ def test_a_search_that_no_longer_keeps_a_module_apart_is_a_fresh_search():
 
 def test_only_the_search_makes_module_roots():
     voc = Vocabulary(**PLANTED_VOC)
-    rules = SPISearch(voc, alpha=0.01, separate=[3]).fit(planted_experience(600, random_state=0))
+    rules = SPISearch(voc, alpha=0.01).fit(planted_experience(600, random_state=0), separate=[3])
     rules = rules.rules_
+    assert rules.meta["separate"] == [3]
     roots = [r for r in rules if r.is_root and r.premise]
     assert roots and all(r.root for r in roots)
     back = RuleSet.from_dict(rules.to_dict())
@@ -122,8 +121,8 @@ def test_the_inspector_counts_what_the_search_counted_after_a_separation():
 def test_bad_separations_name_the_problem():
     voc = Vocabulary(**PLANTED_VOC)
     with pytest.raises(ValueError, match=r"separate=\[9\]: neurons are 0..5"):
-        SPISearch(voc, separate=[9]).fit(planted_experience(100, random_state=0))
-    with pytest.raises(ValueError, match="separate_on must be one of"):
+        SPISearch(voc).fit(planted_experience(100, random_state=0), separate=[9])
+    with pytest.raises(ValueError, match="unknown separate_on 'sometimes': use one of"):
         LogicNetwork(separate_on="sometimes")
     with pytest.raises(ValueError, match="mismatch_rate"):
         LogicNetwork(mismatch_rate=0)
@@ -134,7 +133,7 @@ def test_bad_separations_name_the_problem():
 
 
 def _kit_run(faults_at, ticks=260, **kw):
-    net = make_network(RobotSpec(), "kit", seed=3)
+    net = LogicNetwork("SLSLSL", 3, config=KIT.learner, random_state=3)
     res = train(make_env("lite"), net, ticks, seed=1, eval_every=0, faults_at=faults_at, **kw)
     return net, res
 
@@ -144,7 +143,7 @@ def test_a_broken_module_is_kept_apart_and_only_it_gets_rules_of_its_own():
     assert len(net.separated_) == 1
     j, since = net.separated_[0]
     assert j == 3 and 101 <= since <= 110  # the first tick it did not follow its command
-    assert net.groups_[3] == "module 4" and net.search_.separate == (3,)
+    assert net.groups_[3] == "module 4" and net.separation_.apart == (3,)
     exp = net.experience_.columns()
     assert not np.any((exp["neuron"] == 3) & (exp["tick"] < since))  # its past is forgotten
     assert np.any((exp["neuron"] != 3) & (exp["tick"] < since))  # the others' is kept
@@ -160,13 +159,13 @@ def test_a_broken_module_is_kept_apart_and_only_it_gets_rules_of_its_own():
 @pytest.mark.parametrize("faults_at", [{}, {100: ["friction:0.3"]}])
 def test_healthy_modules_are_never_kept_apart(faults_at):
     net, res = _kit_run(faults_at)
-    assert net.separated_ == [] and net.search_.separate == ()
+    assert net.separated_ == [] and net.separation_.apart == ()
     assert len(res.cycles) > 20
 
 
 def test_a_repaired_module_rejoins_its_type():
     net, _ = _kit_run({100: ["reverse:4"], 300: []}, ticks=500)
-    assert net.separated_ == [] and net.search_.separate == ()
+    assert net.separated_ == [] and net.separation_.apart == ()
     ((j, apart, since),) = net.rejoined_
     # apart from its first miss; back from after its last miss, within a window of the repair
     assert j == 3 and 101 <= apart <= 110 and 290 <= since <= 305

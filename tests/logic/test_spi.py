@@ -10,8 +10,8 @@ from multiped_lite.logic import (
     Vocabulary,
 )
 from multiped_lite.logic.significance import compare_groups
-from multiped_lite.logic.spi import EvidenceTable
 from multiped_lite.logic.synthetic import planted_experience, random_experience
+from multiped_lite.logic.table import EvidenceTable
 
 GENERAL_0 = "∀i (input_1(i)=0, output(i)=back → r)"
 GENERAL_1 = "∀i (input_1(i)=1, output(i)=forward → r)"

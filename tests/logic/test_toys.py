@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from multiped_lite.logic import InputPredicate
-from multiped_lite.logic.neuron import LogicNetwork
+from multiped_lite.logic.network import LogicNetwork
 from multiped_lite.logic.toys import PhaseToy, SyncToy, optimal_fraction, run
 
 

@@ -1,0 +1,189 @@
+"""What every run shares: the env and the learner of an :class:`~multiped_lite.config.Experiment`
+(:func:`build`, the only place that makes them), one training run (:func:`train_run`) and
+the common part of every summary (:class:`Summary`).
+
+>>> from multiped_lite.config import KIT
+>>> env, net = build(KIT.replace(pattern="SL"))
+>>> env.unwrapped.options["cycle_rule"], net.pattern
+('period', 'SL')
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from multiped_lite.config import Experiment, preset
+
+__all__ = ["Summary", "TIMINGS", "build", "configure", "env_of", "rule_counts", "train_run"]
+
+TIMINGS = ("controller_ms_per_tick", "sim_ms_per_tick", "wall_s")
+"""The fields of a summary that are timings (they differ from run to run; nothing else may)."""
+
+
+def configure(config: Experiment | None = None, variant: str | None = None, **fields) -> Experiment:
+    """The experiment of a runner's arguments: `config` (else the `variant` preset, "kit" by
+    default) with every field given as not None replaced."""
+    if config is not None and variant is not None:
+        raise TypeError(f"give variant={variant!r} or config, not both (a config names its own)")
+    if config is None:
+        config = preset("kit" if variant is None else variant)
+    elif not isinstance(config, Experiment):
+        raise TypeError(f"config={config!r} must be a multiped_lite.config.Experiment")
+    changes = {k: v for k, v in fields.items() if v is not None}
+    return config.replace(**changes) if changes else config
+
+
+def final_faults(experiment: Experiment) -> list[str]:
+    """The robot's faults at the end of the run (the last entry of the schedule)."""
+    return list(experiment.faults[-1][1]) if experiment.faults else []
+
+
+def env_of(experiment: Experiment, faults=(), **options):
+    """A fresh env of the experiment (its sim, robot and reward) with `faults` from the start."""
+    from multiped_lite.env import make_env
+
+    if faults:
+        options["faults"] = list(faults)
+    return make_env(experiment.sim, spec=experiment.spec, **experiment.env.options(), **options)
+
+
+def build(experiment: Experiment):
+    """``(env, network)``: the training env and the `LogicNetwork` of `experiment`, both seeded
+    by it (the env at ``train(seed=experiment.seed)``, the network now)."""
+    from multiped_lite.logic import LogicNetwork
+
+    spec = experiment.spec
+    net = LogicNetwork(
+        spec.pattern, spec.n_levels, config=experiment.learner, random_state=experiment.seed
+    )
+    return env_of(experiment), net
+
+
+def train_run(experiment: Experiment, controller=None, **train_options):
+    """``(controller, TrainResult)``: `experiment` trained online (its ticks, seed, greedy
+    checks and fault schedule); `controller` defaults to its network (:func:`build`).
+    `train_options`: ``progress``, ``checkpoint_path``, ``checkpoint_every`` of `train`."""
+    from multiped_lite.train import train
+
+    if controller is None:
+        env, controller = build(experiment)
+    else:
+        env = env_of(experiment)
+    try:
+        res = train(
+            env,
+            controller,
+            experiment.ticks,
+            seed=experiment.seed,
+            eval_every=experiment.eval_every,
+            faults_at=experiment.faults_at,
+            config=experiment,
+            **train_options,
+        )
+    finally:
+        env.close()
+    return controller, res
+
+
+def rule_counts(rules) -> dict:
+    """Accepted rules by scope: general, per module type and per module."""
+    by_type: dict[str, int] = {}
+    by_module: dict[str, int] = {}
+    general = 0
+    for r in rules.accepted():
+        if r.module is not None:
+            by_module[str(r.module)] = by_module.get(str(r.module), 0) + 1
+        elif r.module_type is not None:
+            by_type[r.module_type] = by_type.get(r.module_type, 0) + 1
+        general += r.scope == "general"
+    return {
+        "general": general,
+        "type": by_type,
+        "module": dict(sorted(by_module.items(), key=lambda kv: int(kv[0]))),
+    }
+
+
+def _plain_curve(curve) -> list[tuple[int, float | None]]:
+    return [(int(t), None if v is None else float(v)) for t, v in curve]
+
+
+@dataclass
+class Summary:
+    """The part every run's summary shares (reproduce, adapt, every benchmark run); the
+    runners add their own fields to :meth:`to_dict`. ``config`` reproduces the run."""
+
+    sim: str
+    pattern: str
+    seed: int
+    ticks: int
+    variant: str
+    oracle_bl_per_s: float | None = None
+    """The reference: the oracle of the robot at the end of the run (None: not measured)."""
+    final_bl_per_s: float | None = None
+    """The greedy speed at the end (BL/s)."""
+    fraction_of_oracle: float | None = None
+    ticks_to_85pct: int | None = None
+    """First greedy check from which the speed stays at or above 85% of the oracle."""
+    rules_general: int | None = None
+    """Accepted general rules at the end (None: the controller has no rules)."""
+    rules_specific: dict | None = None
+    """Accepted specific rules at the end: ``{"type": {T: n}, "module": {j: n}}``."""
+    controller_ms_per_tick: float | None = None
+    sim_ms_per_tick: float | None = None
+    cycles_closed: int | None = None
+    greedy_curve: list = field(default_factory=list)
+    """``[(tick, BL/s), ...]``: the greedy checks (for the evolution strategy: the best so far)."""
+    wall_s: float | None = None
+    config: dict = field(default_factory=dict)
+    """``experiment.to_dict()``: ``Experiment.from_dict(config)`` runs it again."""
+
+    @classmethod
+    def of(
+        cls,
+        experiment: Experiment,
+        curve,
+        *,
+        oracle: float | None = None,
+        final: float | None = None,
+        controller: Any = None,
+        result: Any = None,
+        wall_s: float | None = None,
+    ) -> Summary:
+        """The summary of a run of `experiment` with greedy-speed `curve` and `final`
+        speed; `controller` gives the rule counts, `result` (a `TrainResult`) the timings
+        and cycles."""
+        from multiped_lite.train import ticks_to
+
+        curve = _plain_curve(curve)
+        out = cls(**_run_fields(experiment), greedy_curve=curve, wall_s=wall_s)
+        out.config = experiment.to_dict()
+        out.final_bl_per_s = final
+        out.oracle_bl_per_s = None if oracle is None else float(oracle)
+        if oracle is not None and oracle > 0:
+            out.fraction_of_oracle = None if final is None else final / oracle
+            out.ticks_to_85pct = ticks_to(curve, 0.85 * oracle)
+        if getattr(controller, "rules_", None) is not None:
+            counts = rule_counts(controller.rules_)
+            out.rules_general = counts["general"]
+            out.rules_specific = {"type": counts["type"], "module": counts["module"]}
+        if result is not None:
+            out.controller_ms_per_tick = result.controller_ms_per_tick
+            out.sim_ms_per_tick = result.sim_ms_per_tick
+            out.cycles_closed = len(result.cycles)
+        return out
+
+    def to_dict(self) -> dict:
+        """Plain data (JSON-able)."""
+        return dataclasses.asdict(self)
+
+
+def _run_fields(e: Experiment) -> dict:
+    return {
+        "sim": e.sim,
+        "pattern": e.pattern,
+        "seed": e.seed,
+        "ticks": e.ticks,
+        "variant": e.variant,
+    }
