@@ -1,6 +1,10 @@
 """The gymnasium environment: the paper's inputs, outputs and step-cycle reward.
 
 ``make_env("bullet" | "lite", spec=RobotSpec(...), **options)`` returns a `MultipedEnv`.
+Its reward options default to the paper's (``cycle_rule="start"``,
+``reward_divisor="paper"``); the kit's runs (`reproduce`, `adapt`, the `KIT` preset) use
+``make_env(sim, **KIT.env.options())``: one period of module 1 per cycle, reward S / ticks
+(`multiped_lite.config`, docs/learner.md).
 
 * **action** (`MultiDiscrete`): one output level per module, 0 .. n_levels-1.
 * **observation** (`MultiDiscrete([n_levels, n_levels])`): the neurons' shared input, the
@@ -246,7 +250,8 @@ class MultipedEnv(gym.Env):
 
 
 def make_env(sim: str = "lite", spec: RobotSpec | None = None, **options: Any) -> MultipedEnv:
-    """The multiped environment on simulator `sim` ("lite" or "bullet").
+    """The multiped environment on simulator `sim` ("lite" or "bullet"); the reward options
+    default to the paper's, the kit's are ``**KIT.env.options()`` (`multiped_lite.config`).
 
     >>> env = make_env("bullet")
     >>> obs, info = env.reset(seed=0)

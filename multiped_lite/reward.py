@@ -46,8 +46,8 @@ class StepCycleReward:
         began, so gaits that never visit level 0 are rewarded too (DESIGN.md §3).
         ``"period"``: it closes when module 1's (level, previous level) — the network's
         input — is back at the pair it had when the cycle began: one period of a periodic
-        gait, so every tick of a steady gait gets the same reward (a deviation, see the
-        README).
+        gait, so every tick of a steady gait gets the same reward (a deviation, see
+        docs/learner.md).
     divisor:
         ``"paper"``: r = S / (ticks - 1), as printed in the paper; ``"ticks"``: r = S / ticks,
         the plain distance per tick. Empty steps get 0 either way.
