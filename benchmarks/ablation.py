@@ -1,12 +1,16 @@
 """Ablation of the learner's design choices: each variant × seeds, fraction of the oracle.
 
-    python benchmarks/ablation.py [--sim lite] [--seeds 10] [--ticks 1500] [--only a,b]
+    python benchmarks/ablation.py [--sim lite] [--seeds 10] [--ticks 1500] [--only 'a|b']
+                                  [--oracle BL_PER_S] [--workers N | --cluster ADDRESS]
                                   [--out benchmarks/results/ablation.json]
 
-Every variant is the kit's learner with one or more choices changed (the environment's
+Every variant is the kit's experiment with one or more choices changed (the environment's
 cycle rule / reward, the network's exploration, output symbols, type predicates, the
-test, ...). For each seed it records the greedy speed as a fraction of the oracle at the
-end, and the first tick from which it stays at or above 85% of the oracle.
+test, ...): one :class:`~multiped_lite.config.Experiment` per run (`experiment_of`), trained
+by `multiped_lite.experiments.train_run` and fanned out by `experiments.executor` (local
+processes, or a Dask scheduler with ``--cluster``). For each seed it records the greedy
+speed as a fraction of the oracle at the end, and the first tick from which it stays at or
+above 85% of the oracle.
 
 The rows of options that lost every measurement and were removed from the learner
 (whole-cycle variants, a sweep of variants, crediting only a variant's outputs, deciding on
@@ -18,16 +22,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from multiped_lite.config import KIT, PAPER
+from multiped_lite.config import KIT, PAPER, Experiment
+from multiped_lite.experiments import executor, train_run
+from multiped_lite.files import write_text
+from multiped_lite.robot import RobotSpec
 
-KIT_ENV = KIT.env.options()
+REMOVED_ROWS = (
+    "rows of options removed in issue 14 are recorded in docs/learner.md (Options that were "
+    "removed)"
+)
 ABLATIONS: dict[str, tuple[dict, dict]] = {
     "kit": ({}, {}),
     "paper (literal)": (
@@ -63,32 +71,44 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
 }
 
 
-def run(name: str, sim: str, pattern: str, seed: int, ticks: int, oracle_v: float) -> dict:
-    from multiped_lite.env import make_env
-    from multiped_lite.logic import LogicNetwork
-    from multiped_lite.robot import RobotSpec
-    from multiped_lite.train import train
-
+def experiment_of(name: str, sim: str, pattern: str, seed: int, ticks: int) -> Experiment:
+    """The run of ablation `name`: the kit with its env and learner options changed."""
     env_kw, net_kw = ABLATIONS[name]
-    spec = RobotSpec(pattern=pattern)
-    env = make_env(sim, spec=spec, **{**KIT_ENV, **env_kw})
-    net = LogicNetwork(pattern, spec.n_levels, config=KIT.learner, random_state=seed, **net_kw)
-    res = train(env, net, ticks, seed=seed, eval_every=50)
-    env.close()
+    fields = dict(sim=sim, pattern=pattern, seed=seed, ticks=ticks)
+    return KIT.replace(**fields, env=env_kw, learner=net_kw)
+
+
+def run(name: str, experiment: Experiment, oracle_v: float) -> dict:
+    """One seeded run of ablation `name` (`experiments.train_run`): its row."""
+    _, res = train_run(experiment)
     final = res.greedy[-1][1]
     return {
         "variant": name,
-        "seed": seed,
+        "seed": experiment.seed,
         "fraction": final / oracle_v,
         "ticks_to_85pct": res.ticks_to(0.85 * oracle_v),
         "controller_ms_per_tick": res.controller_ms_per_tick,
     }
 
 
-def main(argv: list[str] | None = None) -> dict:
-    from multiped_lite.baselines.oracle import oracle
-    from multiped_lite.robot import RobotSpec
+def table_row(name: str, rows: list[dict]) -> dict:
+    """The medians and spread of ablation `name` over its seeds."""
+    rs = [r for r in rows if r["variant"] == name]
+    f = np.array([r["fraction"] for r in rs])
+    reach = [r["ticks_to_85pct"] for r in rs if r["ticks_to_85pct"] is not None]
+    return {
+        "variant": name,
+        "median_fraction": float(np.median(f)),
+        "q25": float(np.percentile(f, 25)),
+        "q75": float(np.percentile(f, 75)),
+        "seeds_at_85pct": len(reach),
+        "seeds": len(rs),
+        "median_ticks_to_85pct": float(np.median(reach)) if reach else None,
+        "controller_ms_per_tick": float(np.median([r["controller_ms_per_tick"] for r in rs])),
+    }
 
+
+def _arguments(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim", default="lite")
     ap.add_argument("--pattern", default="SLSLSL")
@@ -96,42 +116,38 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--first-seed", type=int, default=100, help="seeds not used while tuning")
     ap.add_argument("--ticks", type=int, default=1500)
     ap.add_argument("--only", default="", help="variant names separated by |")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--oracle", type=float, help="the oracle's BL/s (default: searched, cached)")
+    ap.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
+    ap.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, tcp://host:8786")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "ablation.json"))
     args = ap.parse_args(argv)
-    names = [n for n in args.only.split("|") if n] or list(ABLATIONS)
-    for n in names:
+    args.names = [n for n in args.only.split("|") if n] or list(ABLATIONS)
+    for n in args.names:
         if n not in ABLATIONS:
-            raise SystemExit(f"unknown variant {n!r}: {', '.join(ABLATIONS)}")
-    o = oracle(args.sim, RobotSpec(pattern=args.pattern)).bl_per_s
+            ap.error(f"unknown variant {n!r}: {', '.join(ABLATIONS)}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from multiped_lite.baselines.oracle import oracle
+
+    args = _arguments(argv)
+    o = args.oracle or oracle(args.sim, RobotSpec(pattern=args.pattern)).bl_per_s
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    jobs = [(n, args.sim, args.pattern, s, args.ticks, o) for n in names for s in seeds]
+    jobs = [
+        (n, experiment_of(n, args.sim, args.pattern, s, args.ticks), o)
+        for n in args.names
+        for s in seeds
+    ]
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+    with executor(args.workers, args.cluster, len(jobs)) as pool:
         rows = list(pool.map(run, *zip(*jobs, strict=True)))
-    table = []
-    for n in names:
-        rs = [r for r in rows if r["variant"] == n]
-        f = np.array([r["fraction"] for r in rs])
-        reach = [r["ticks_to_85pct"] for r in rs if r["ticks_to_85pct"] is not None]
-        table.append(
-            {
-                "variant": n,
-                "median_fraction": float(np.median(f)),
-                "q25": float(np.percentile(f, 25)),
-                "q75": float(np.percentile(f, 75)),
-                "seeds_at_85pct": len(reach),
-                "seeds": len(rs),
-                "median_ticks_to_85pct": float(np.median(reach)) if reach else None,
-                "controller_ms_per_tick": float(
-                    np.median([r["controller_ms_per_tick"] for r in rs])
-                ),
-            }
-        )
-        t = table[-1]
+    table = [table_row(n, rows) for n in args.names]
+    for t in table:
         print(
-            f"{n:42s} median {t['median_fraction']:.2f} [{t['q25']:.2f}, {t['q75']:.2f}]  "
-            f"≥85%: {t['seeds_at_85pct']}/{t['seeds']}  ticks {t['median_ticks_to_85pct']}"
+            f"{t['variant']:42s} median {t['median_fraction']:.2f} [{t['q25']:.2f}, "
+            f"{t['q75']:.2f}]  ≥85%: {t['seeds_at_85pct']}/{t['seeds']}  "
+            f"ticks {t['median_ticks_to_85pct']}"
         )
     result = {
         "sim": args.sim,
@@ -140,13 +156,15 @@ def main(argv: list[str] | None = None) -> dict:
         "seeds": list(seeds),
         "oracle_bl_per_s": o,
         "wall_s": time.perf_counter() - t0,
+        "kit": KIT.to_dict(),
+        "removed_rows": REMOVED_ROWS,
         "table": table,
         "runs": rows,
     }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    out.with_suffix(".md").write_text(markdown(result))
+    write_text(out, json.dumps(result, indent=1) + "\n")
+    write_text(out.with_suffix(".md"), markdown(result))
     print(f"wrote {out} and {out.with_suffix('.md')}")
     return result
 

@@ -33,8 +33,8 @@ import numpy as np
 from multiped_lite.baselines.oracle import oracle
 from multiped_lite.config import KIT
 from multiped_lite.experiments.adaptation import METHODS, recovery_metrics, run_method
-from multiped_lite.experiments.benchmark import experiment_for
 from multiped_lite.experiments.fanout import executor
+from multiped_lite.experiments.plan import budget_of, experiment_for
 from multiped_lite.robot import RobotSpec
 
 FAULTS = ("reverse:4", "stuck:4:0", "amplitude:4:0.5", "friction:0.3")
@@ -128,9 +128,9 @@ def _jobs(args, faults: list[str], configs: list[tuple]) -> list[tuple]:
     jobs = []
     for fault in faults:
         for name, method, overrides in configs:
-            k = 1 if method == "spi" else args.baseline_factor
-            every = args.eval_every if k == 1 else max(1, args.eval_every * k // 4)
-            at, ticks = args.at * k, (args.at + args.after) * k
+            ticks, every = budget_of(method, args.at + args.after, args.baseline_factor,
+                                     args.eval_every)  # fmt: skip
+            at = args.at * (ticks // (args.at + args.after))  # (the baselines': scaled)
             for seed in range(args.first_seed, args.first_seed + args.seeds):
                 exp = experiment_for(
                     method, sim=args.sim, pattern=args.pattern, ticks=ticks, seed=seed,
@@ -140,7 +140,8 @@ def _jobs(args, faults: list[str], configs: list[tuple]) -> list[tuple]:
     return jobs
 
 
-def main(argv=None) -> None:
+def _arguments(argv) -> argparse.Namespace:
+    """The options; ``configs``: (row name, method, SPI learner options) of every row."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim", default="lite")
     ap.add_argument("--pattern", default="SLSLSL")
@@ -158,24 +159,23 @@ def main(argv=None) -> None:
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt"))
     ap.add_argument("--rescore", action="store_true", help="re-measure OUT.json's runs only")
     args = ap.parse_args(argv)
-    if args.rescore:
-        return rescore(args.out)
-    spec = RobotSpec(pattern=args.pattern)
-    faults = [f for f in args.faults.split(",") if f]
+    args.fault_list = [f for f in args.faults.split(",") if f]
     methods = [m for m in args.methods.split(",") if m]
     for m in methods:
         if m not in METHODS:
             ap.error(f"unknown method {m!r}: use one of {', '.join(METHODS)}")
-    configs = [(m, m, None) for m in methods]
+    args.configs = [(m, m, None) for m in methods]
     for item in args.spi_config:
         name, _, text = item.partition("=")
         try:
-            configs.append((name, "spi", json.loads(text)))
+            args.configs.append((name, "spi", json.loads(text)))
         except ValueError as e:
             ap.error(f"--spi-config {item!r}: not JSON: {e}")
-    healthy = oracle(args.sim, spec).bl_per_s
-    faulty = {f: oracle(args.sim, spec, faults=[f]).bl_per_s for f in faults}
-    jobs = _jobs(args, faults, configs)
+    return args
+
+
+def _run(jobs: list[tuple], args, healthy: float, faulty: dict) -> list[dict]:
+    """Every job fanned out (`experiments.executor`), with its recovery measured."""
     t0, rows = time.perf_counter(), []
     workers = args.workers or (None if args.cluster else min(2, os.cpu_count() or 1))
     with executor(workers, args.cluster, len(jobs)) as pool:
@@ -190,8 +190,18 @@ def main(argv=None) -> None:
                 f"{r['fraction_after']}, recovery {r['recovery_ticks']}",
                 flush=True,
             )
-    rows.sort(key=lambda r: (r["fault"], r["method"], r["seed"]))
-    summary = summarize(rows)
+    return sorted(rows, key=lambda r: (r["fault"], r["method"], r["seed"]))
+
+
+def main(argv=None) -> None:
+    args = _arguments(argv)
+    if args.rescore:
+        return rescore(args.out)
+    spec = RobotSpec(pattern=args.pattern)
+    healthy = oracle(args.sim, spec).bl_per_s
+    faulty = {f: oracle(args.sim, spec, faults=[f]).bl_per_s for f in args.fault_list}
+    t0 = time.perf_counter()
+    rows = _run(_jobs(args, args.fault_list, args.configs), args, healthy, faulty)
     result = {
         "sim": args.sim,
         "pattern": args.pattern,
@@ -202,10 +212,10 @@ def main(argv=None) -> None:
         "threshold": 0.85,
         "oracle_healthy_bl_per_s": healthy,
         "oracle_faulty_bl_per_s": faulty,
-        "spi_configs": {n: o for n, m, o in configs if m == "spi"},
+        "spi_configs": {n: o for n, m, o in args.configs if m == "spi"},
         "kit": KIT.to_dict(),
         "wall_s": time.perf_counter() - t0,
-        "summary": summary,
+        "summary": summarize(rows),
         "runs": rows,
     }
     write(result, args.out)

@@ -56,43 +56,12 @@ KEEP = (
 
 def run(name: str, experiment: Experiment, healthy: float, faulty: float) -> dict:
     """One adaptation run of config `name`, the fields of the table."""
-    s = adapt(config=experiment, out=None, healthy_bl_per_s=healthy, faulty_bl_per_s=faulty)
+    s = adapt(experiment, out=None, healthy_bl_per_s=healthy, faulty_bl_per_s=faulty)
     return {"config": name, **{k: s[k] for k in KEEP}}
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--first-seed", type=int, default=0)
-    ap.add_argument("--at", type=int, default=500)
-    ap.add_argument("--after", type=int, default=500)
-    ap.add_argument("--fault", default="reverse:4")
-    ap.add_argument("--workers", type=int, default=1, help="local processes (3D runs are slow)")
-    ap.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, tcp://host:8786")
-    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt-bullet"))
-    args = ap.parse_args(argv)
-    spec = RobotSpec()
-    healthy, faulty = targets(spec, args.fault)
-    t0, runs = time.perf_counter(), []
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    base = KIT.replace(sim="bullet", ticks=args.at + args.after, eval_every=100)
-    base = base.replace(faults={args.at: [args.fault]})
-    jobs = [
-        (name, base.replace(seed=seed, learner=overrides), healthy, faulty)
-        for name, overrides in CONFIGS.items()
-        for seed in seeds
-    ]
-    workers = None if args.cluster else args.workers
-    with executor(workers, args.cluster, len(jobs)) as pool:
-        for r in pool.map(run, *zip(*jobs, strict=True)):
-            runs.append(r)
-            print(
-                f"[{time.perf_counter() - t0:.0f}s] {r['config']} seed {r['seed']}: after "
-                f"{r['fraction_after']:.2f}, recovery {r['recovery_ticks']}, rules for the "
-                f"faulty module {r['specific_rules_for_fault_module']}, elsewhere "
-                f"{r['specific_rules_elsewhere']}",
-                flush=True,
-            )
+def table(runs: list[dict]) -> list[str]:
+    """One markdown row per config: medians over its seeds, seeds recovered, rules."""
     rows = []
     for name in CONFIGS:
         rs = [r for r in runs if r["config"] == name]
@@ -106,6 +75,53 @@ def main(argv=None) -> None:
             f"| {sum(r['specific_rules_for_fault_module'] > 0 for r in rs)}/{len(rs)} "
             f"| {sum(r['specific_rules_elsewhere'] > 0 for r in rs)}/{len(rs)} |"
         )
+    return rows
+
+
+def _arguments(argv) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--at", type=int, default=500)
+    ap.add_argument("--after", type=int, default=500)
+    ap.add_argument("--fault", default="reverse:4")
+    ap.add_argument("--workers", type=int, default=1, help="local processes (3D runs are slow)")
+    ap.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, tcp://host:8786")
+    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/adapt-bullet"))
+    return ap.parse_args(argv)
+
+
+def _run(jobs: list[tuple], args, t0: float) -> list[dict]:
+    """Every job fanned out (`experiments.executor`), printed as it ends."""
+    runs = []
+    workers = None if args.cluster else args.workers
+    with executor(workers, args.cluster, len(jobs)) as pool:
+        for r in pool.map(run, *zip(*jobs, strict=True)):
+            runs.append(r)
+            print(
+                f"[{time.perf_counter() - t0:.0f}s] {r['config']} seed {r['seed']}: after "
+                f"{r['fraction_after']:.2f}, recovery {r['recovery_ticks']}, rules for the "
+                f"faulty module {r['specific_rules_for_fault_module']}, elsewhere "
+                f"{r['specific_rules_elsewhere']}",
+                flush=True,
+            )
+    return runs
+
+
+def main(argv=None) -> None:
+    args = _arguments(argv)
+    spec = RobotSpec()
+    healthy, faulty = targets(spec, args.fault)
+    t0 = time.perf_counter()
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    base = KIT.replace(sim="bullet", ticks=args.at + args.after, eval_every=100)
+    base = base.replace(faults={args.at: [args.fault]})
+    jobs = [
+        (name, base.replace(seed=seed, learner=overrides), healthy, faulty)
+        for name, overrides in CONFIGS.items()
+        for seed in seeds
+    ]
+    runs = _run(jobs, args, t0)
     md = (
         f"PyBullet, SLSLSL, fault {args.fault} after {args.at} ticks, then {args.after} more, "
         f"seeds {seeds[0]}–{seeds[-1]}. Before: of the hand walk ({healthy:.4f} BL/s); after: "
@@ -114,7 +130,7 @@ def main(argv=None) -> None:
         "| learner | seeds | before (median) | final: median [q25, q75] | seeds recovered "
         "| median recovery ticks | seeds with rules naming the faulty module "
         "| seeds with rules naming others |\n|---|---|---|---|---|---|---|---|\n"
-        + "\n".join(rows)
+        + "\n".join(table(runs))
         + "\n"
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -87,6 +87,16 @@ TABLES = (
         "python benchmarks/adapt_bullet.py --at 1000 --after 1000 "
         "--out benchmarks/results/adapt-bullet-1000",
     ),
+    Table(
+        "spi_planted.md",
+        "SPI on planted data: base depth and false discoveries",
+        "python benchmarks/spi_planted.py",
+    ),
+    Table(
+        "oracles.md",
+        "The oracles: best gait of the policy class, type-shared ceilings, the walk",
+        "python benchmarks/oracle_search.py report",
+    ),
 )
 
 _FENCE = re.compile(r"^\s*(```|~~~)")

@@ -237,6 +237,17 @@ def _t(v) -> str:
 
 
 def markdown(rows: list[dict], checks: list[dict], same: dict, orc: dict, times: dict) -> str:
+    """The scaling page: results, the target, the oracles and the runs' wall times."""
+    lines = _results_table(rows, orc) + _target_table(checks, same, rows)
+    if orc:
+        lines += _oracle_tables(orc)
+    if times:
+        lines += ["", "## Runs", ""]
+        lines += [f"- `{v['command']}`: {v['wall_s'] / 60:.1f} min" for v in times.values()]
+    return "\n".join(lines) + "\n"
+
+
+def _results_table(rows: list[dict], orc: dict) -> list[str]:
     lines = [
         "# Scaling: SPI (kit) on 6, 12, 24 modules (lite)",
         "",
@@ -259,7 +270,11 @@ def markdown(rows: list[dict], checks: list[dict], same: dict, orc: dict, times:
             f"| {_t(r['ticks_to_50pct_median_reached'])} / {_t(r['ticks_to_50pct_median_all'])} "
             f"| {ms[0]:.1f} ({ms[1]:.1f}–{ms[2]:.1f}) | {walk} |"
         )
-    lines += [
+    return lines
+
+
+def _target_table(checks: list[dict], same: dict, rows: list[dict]) -> list[str]:
+    lines = [
         "",
         "Fractions: greedy speed / oracle at that tick. Ticks to X%: first check from which the "
         "greedy speed stays >= X% up to 3000; median over the seeds that reach it / over all "
@@ -276,43 +291,43 @@ def markdown(rows: list[dict], checks: list[dict], same: dict, orc: dict, times:
             f"| {t['modules']} | {t['fraction']} | {t['ticks_to_85pct']} | {t['ticks_to_50pct']} "
             f"| {t['holds']} | {same.get(t['pattern'], 0)}/{rows[0]['seeds']} |"
         )
-    if orc:
-        lines += [
-            "",
-            "## Oracles",
-            "",
-            "| modules | BL/s | mm/tick | period | gait (rows = phases) | evaluations | search s "
-            "| best type-shared gait: mm/tick | one column per type, module 1 included: "
-            "mm/tick (fraction) |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for p, o in orc.items():
-            s = "?" if o["search_s"] is None else f"{o['search_s']:.0f}"
-            g = " / ".join("".join(map(str, row)) for row in o["gait"])
-            c = o["best_one_column_per_type"]
-            lines.append(
-                f"| {len(p)} | {o['bl_per_s']:.4f} | {o['mm_per_tick']:.1f} | {o['period']} "
-                f"| `{g}` | {o['evaluations']} | {s} | {o['best_typed']['mm_per_tick']:.1f} "
-                f"| {c['mm_per_tick']:.1f} ({c['fraction']:.3f}) |"
-            )
-        names = list(next(iter(orc.values()))["repeated"])
-        lines += [
-            "",
-            "6-module gaits on each robot: module j plays column j mod 6 (periodic) or, for "
-            "the copies of module 1, module 3's column (module 1 once): fraction of this "
-            "robot's oracle (mm/tick)",
-            "",
-            "| modules | " + " | ".join(names) + " |",
-            "|---|" + "---|" * len(names),
-        ]
-        for p, o in orc.items():
-            cells = [f"{o['repeated'][k]['fraction']:.3f} ({o['repeated'][k]['mm_per_tick']:.1f})"
-                     for k in names]  # fmt: skip
-            lines.append(f"| {len(p)} | " + " | ".join(cells) + " |")
-    if times:
-        lines += ["", "## Runs", ""]
-        lines += [f"- `{v['command']}`: {v['wall_s'] / 60:.1f} min" for v in times.values()]
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def _oracle_tables(orc: dict) -> list[str]:
+    lines = [
+        "",
+        "## Oracles",
+        "",
+        "| modules | BL/s | mm/tick | period | gait (rows = phases) | evaluations | search s "
+        "| best type-shared gait: mm/tick | one column per type, module 1 included: "
+        "mm/tick (fraction) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for p, o in orc.items():
+        s = "?" if o["search_s"] is None else f"{o['search_s']:.0f}"
+        g = " / ".join("".join(map(str, row)) for row in o["gait"])
+        c = o["best_one_column_per_type"]
+        lines.append(
+            f"| {len(p)} | {o['bl_per_s']:.4f} | {o['mm_per_tick']:.1f} | {o['period']} "
+            f"| `{g}` | {o['evaluations']} | {s} | {o['best_typed']['mm_per_tick']:.1f} "
+            f"| {c['mm_per_tick']:.1f} ({c['fraction']:.3f}) |"
+        )
+    names = list(next(iter(orc.values()))["repeated"])
+    lines += [
+        "",
+        "6-module gaits on each robot: module j plays column j mod 6 (periodic) or, for "
+        "the copies of module 1, module 3's column (module 1 once): fraction of this "
+        "robot's oracle (mm/tick)",
+        "",
+        "| modules | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(names),
+    ]
+    for p, o in orc.items():
+        cells = [f"{o['repeated'][k]['fraction']:.3f} ({o['repeated'][k]['mm_per_tick']:.1f})"
+                 for k in names]  # fmt: skip
+        lines.append(f"| {len(p)} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def main(argv=None) -> int:

@@ -20,9 +20,9 @@ to ``--out``): a preset or a file with the flags and ``--set`` options applied.
 
 Every argument is checked before any work starts: seeds in 0..2^32-1, run lengths within
 `multiped_lite.limits.max_ticks` (also the baselines' ``--ticks x --baseline-factor`` and
-walk's ``--cycles x`` the gait's ticks per cycle), ``--seeds`` at most
-:data:`MAX_BENCHMARK_SEEDS`, ``--workers`` at most 4 per CPU, lists without empty, spaced or
-repeated items, and with ``--gif`` at most :data:`GIF_MEMORY_BYTES` of frames (each
+walk's ``--cycles x`` the gait's ticks per cycle), ``--seeds`` at most 1000
+(`experiments.plan.MAX_BENCHMARK_SEEDS`), ``--workers`` at most 4 per CPU, lists without
+empty, spaced or repeated items, and with ``--gif`` at most :data:`GIF_MEMORY_BYTES` of frames (each
 320 x 240 x 3 bytes: 1165 frames, 291 cycles of the walk). Output folders are created (or
 refused) before the work; a GIF is written only to a ``.gif`` path and never over a file
 that is not a GIF.
@@ -47,9 +47,6 @@ import traceback
 from pathlib import Path
 
 from multiped_lite.limits import check_int, check_seed, check_ticks, max_ticks
-
-MAX_BENCHMARK_SEEDS = 1000
-"""A benchmark's most seeds per method and robot (seeds 0..N-1; 10 is the default)."""
 
 GIF_SIZE = (320, 240)
 """Width and height of a walk's GIF frames (the env's default render size)."""
@@ -236,11 +233,29 @@ def _check_cycles(cycles: int, gait, spec, gif: bool) -> None:
         )
 
 
-# --- one run's configuration: --config (or the --variant preset) and the flags given
+# --- one run's configuration: the flags made into an Experiment (or a BenchmarkPlan) once
+
+
+def _experiment(args: argparse.Namespace):
+    """The experiment of a reproduce, adapt or config command: the --config file's (config:
+    its source), else the --variant preset, with the flags given; adapt's has one fault."""
+    from multiped_lite.experiments.adaptation import DEFAULT_TICKS
+
+    base = _source(args.source) if args.command == "config" else _base(args)
+    fields = _fields(args, base)
+    if args.command == "adapt" and args.config is None and args.ticks is None:
+        fields["ticks"] = DEFAULT_TICKS
+    fault_flags = (getattr(args, name, None) is not None for name in ("fault", "at"))
+    if args.command == "adapt" or any(fault_flags):
+        spec = _spec(fields.get("pattern", base.pattern))
+        fields["faults"] = _schedule(args, base, spec, fields.get("ticks", base.ticks))
+    if args.command == "config":
+        fields["env"], fields["learner"] = _options(args.set)
+    return base.replace(**fields)
 
 
 def _base(args: argparse.Namespace):
-    """The experiment a command starts from: the --config file's, else the --variant preset."""
+    """The experiment a run starts from: the --config file's, else the --variant preset."""
     from multiped_lite.config import preset, read_config
 
     if args.config is None:
@@ -251,6 +266,17 @@ def _base(args: argparse.Namespace):
             "(a configuration names its variant)"
         )
     return read_config(args.config)
+
+
+def _source(source: str):
+    """The experiment `config` starts from: a preset by name, or a configuration file."""
+    from multiped_lite.config import PRESETS, read_config
+
+    if source in PRESETS:
+        return PRESETS[source]
+    if not Path(source).exists():
+        raise CliError(f"config {source!r} is neither a preset ({', '.join(PRESETS)}) nor a file")
+    return read_config(source)
 
 
 def _fields(args: argparse.Namespace, base) -> dict:
@@ -293,17 +319,50 @@ def _schedule(args: argparse.Namespace, base, spec, ticks: int) -> tuple:
     return ((at, tuple(str(f) for f in faults)),)
 
 
-def _adapt_experiment(args: argparse.Namespace):
-    """The experiment of `adapt`'s flags: its schedule is one fault."""
-    from multiped_lite.experiments.adaptation import DEFAULT_TICKS
+def _options(items: list[str]) -> tuple[dict, dict]:
+    """--set NAME=VALUE items as (env options, learner options); VALUE is JSON or a word."""
+    from multiped_lite.config import EnvConfig
 
-    base = _base(args)
-    fields = _fields(args, base)
-    if args.config is None and args.ticks is None:
-        fields["ticks"] = DEFAULT_TICKS
-    spec = _spec(fields.get("pattern", base.pattern))
-    fields["faults"] = _schedule(args, base, spec, fields.get("ticks", base.ticks))
-    return base.replace(**fields)
+    env_names = {f.name for f in dataclasses.fields(EnvConfig)}
+    env, learner = {}, {}
+    for item in items:
+        name, eq, text = item.partition("=")
+        if not eq or not name:
+            raise CliError(f"--set {item!r}: write NAME=VALUE, e.g. alpha=0.1")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text  # a word, e.g. exploration=type
+        (env if name in env_names else learner)[name] = value
+    return env, learner
+
+
+BENCHMARK_FLAGS = {
+    "sims": "--sims",
+    "methods": "--methods",
+    "patterns": "--patterns",
+    "seeds": "--seeds",
+    "ticks": "--ticks",
+    "baseline_factor": "--baseline-factor",
+}
+"""The benchmark flag of each `BenchmarkPlan` field (what an error names)."""
+
+
+def _plan(args: argparse.Namespace):
+    """The `BenchmarkPlan` of benchmark's flags, every value checked and named by its flag."""
+    from multiped_lite.env import SIMULATORS
+    from multiped_lite.experiments.plan import METHODS, BenchmarkPlan
+
+    given = ",".join(METHODS) if args.methods is None else args.methods
+    return BenchmarkPlan.checked(
+        BENCHMARK_FLAGS,
+        sims=_names(args.sims, "--sims", SIMULATORS),
+        methods=_names(given, "--methods", METHODS),
+        patterns=_names(args.patterns, "--patterns"),
+        seeds=args.seeds,
+        ticks=args.ticks,
+        baseline_factor=args.baseline_factor,
+    )
 
 
 # --- the commands
@@ -312,24 +371,30 @@ def _adapt_experiment(args: argparse.Namespace):
 def cmd_adapt(args: argparse.Namespace) -> int:
     from multiped_lite.experiments.adaptation import ARTEFACTS, adapt
 
-    exp = _adapt_experiment(args)
+    exp = _experiment(args)
     _out_folder(args.out, ARTEFACTS)
     at, fault = exp.faults[0][0], ",".join(exp.faults[0][1])
     print(
         f"adapting on {exp.sim} ({exp.pattern}, fault {fault} after tick {at} of "
         f"{exp.ticks}, seed {exp.seed}) ..."
     )
-    s = adapt(config=exp, out=args.out)
+    _print_adapted(adapt(config=exp, out=args.out))
+    print(f"wrote {args.out}/ (summary.json, adaptation.png, rules.md, rules.json)")
+    return 0
 
-    def pct(x):
-        return "n/a" if x is None else f"{x:.0%}"
 
+def _pct(x) -> str:
+    return "n/a" if x is None else f"{x:.0%}"
+
+
+def _print_adapted(s) -> None:
+    """The lines of an adaptation summary: speeds, recovery, rules, modules kept apart."""
     rec = s["recovery_ticks"]
     print(
         f"oracle healthy {s['oracle_healthy_bl_per_s']:.4f} BL/s, faulty "
         f"{s['oracle_faulty_bl_per_s']:.4f} BL/s; greedy before the fault "
-        f"{pct(s['fraction_before'])} of healthy, just after {pct(s['fraction_just_after'])}, "
-        f"final {pct(s['fraction_after'])} of faulty"
+        f"{_pct(s['fraction_before'])} of healthy, just after "
+        f"{_pct(s['fraction_just_after'])}, final {_pct(s['fraction_after'])} of faulty"
     )
     print(
         ("not recovered to 85%" if rec is None else f"recovered to 85% in {rec} ticks")
@@ -343,41 +408,19 @@ def cmd_adapt(args: argparse.Namespace) -> int:
         for a in s["kept_apart"]
     )
     print(f"kept apart from its type: {apart or 'none'}")
-    print(f"wrote {args.out}/ (summary.json, adaptation.png, rules.md, rules.json)")
-    return 0
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from multiped_lite.env import SIMULATORS
     from multiped_lite.experiments import benchmark as bench
 
-    sims = _names(args.sims, "--sims", SIMULATORS)
-    given = ",".join(bench.METHODS) if args.methods is None else args.methods
-    methods = _names(given, "--methods", bench.METHODS)
-    patterns = _names(args.patterns, "--patterns")
-    n_modules = max(_spec(p, "--patterns").n_modules for p in patterns)
-    check_int(args.seeds, "--seeds", 1, MAX_BENCHMARK_SEEDS)
-    check_ticks(args.ticks, n_modules, "--ticks")
-    if any(m not in bench.SPI_PRESETS for m in methods):  # the baselines' budget
-        budget = f"--ticks {args.ticks} x --baseline-factor {args.baseline_factor}"
-        check_ticks(args.ticks * args.baseline_factor, n_modules, budget)
+    plan = _plan(args)
     check_int(args.workers, "--workers", 1, 4 * (os.cpu_count() or 1), none_ok=True)
     _check_cluster(args.cluster, args.workers)
-    bench.plan_jobs(sims, methods, patterns, args.seeds, args.ticks, args.baseline_factor)
     if args.merge:
-        bench.previous_result(args.out, args.ticks, args.baseline_factor)  # before the runs
+        bench.previous_result(args.out, plan.ticks, plan.baseline_factor)  # before the runs
     _out_folder(args.out, bench.ARTEFACTS)
     result = bench.run_benchmark(
-        sims,
-        methods,
-        patterns,
-        args.seeds,
-        args.ticks,
-        args.baseline_factor,
-        workers=args.workers,
-        out=args.out,
-        merge=args.merge,
-        cluster=args.cluster,
+        plan, workers=args.workers, out=args.out, merge=args.merge, cluster=args.cluster
     )
     print(bench.markdown_table(result["summary"]), end="")
     for s in result["skipped"]:
@@ -402,8 +445,7 @@ def _check_cluster(cluster: str | None, workers: int | None) -> None:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from multiped_lite.experiments.reproduction import ARTEFACTS, reproduce
 
-    base = _base(args)
-    exp = base.replace(**_fields(args, base))
+    exp = _experiment(args)
     _out_folder(args.out, ARTEFACTS)
     print(f"reproducing on {exp.sim} ({exp.pattern}, {exp.ticks} ticks, seed {exp.seed}) ...")
     started = time.time()
@@ -428,46 +470,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _source(source: str):
-    """The experiment `config` starts from: a preset by name, or a configuration file."""
-    from multiped_lite.config import PRESETS, read_config
-
-    if source in PRESETS:
-        return PRESETS[source]
-    if not Path(source).exists():
-        raise CliError(f"config {source!r} is neither a preset ({', '.join(PRESETS)}) nor a file")
-    return read_config(source)
-
-
-def _options(items: list[str]) -> tuple[dict, dict]:
-    """--set NAME=VALUE items as (env options, learner options); VALUE is JSON or a word."""
-    from multiped_lite.config import EnvConfig
-
-    env_names = {f.name for f in dataclasses.fields(EnvConfig)}
-    env, learner = {}, {}
-    for item in items:
-        name, eq, text = item.partition("=")
-        if not eq or not name:
-            raise CliError(f"--set {item!r}: write NAME=VALUE, e.g. alpha=0.1")
-        try:
-            value = json.loads(text)
-        except ValueError:
-            value = text  # a word, e.g. exploration=type
-        (env if name in env_names else learner)[name] = value
-    return env, learner
-
-
 def cmd_config(args: argparse.Namespace) -> int:
     from multiped_lite.config import config_text, write_config
     from multiped_lite.files import check_target
 
-    base = _source(args.source)
-    fields = _fields(args, base)
-    if args.fault is not None or args.at is not None:
-        spec = _spec(fields.get("pattern", base.pattern))
-        fields["faults"] = _schedule(args, base, spec, fields.get("ticks", base.ticks))
-    env, learner = _options(args.set)
-    exp = base.replace(**fields, env=env, learner=learner)
+    exp = _experiment(args)
     if args.out is None:
         print(config_text(exp), end="")
         return 0

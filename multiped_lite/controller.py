@@ -91,8 +91,10 @@ class ForRobot(Protocol):
 
 @runtime_checkable
 class RuleLearner(Protocol):
-    """Learns rules: the tick when each was first accepted, by the rule's text."""
+    """Learns rules: the rule set it decides by now, and the tick when each rule was first
+    accepted, by the rule's text."""
 
+    rules_: Any
     first_seen_: dict[str, int]
 
 

@@ -34,7 +34,8 @@ Bad options are refused at construction (``render_size`` too, not at the first r
 ``gui=True`` without a display, which would end the process), a bad seed at `reset`; a
 closed env raises a RuntimeError on `reset`, `step`, `render`. The constructor resets the
 robot (seed None, which is the same world as any seed: both models are deterministic), so
-`step` may come before the first `reset`.
+`step` may come before the first `reset`. ``env.unwrapped.twin(**changes)`` makes a new env
+of the same settings (e.g. a second robot to measure on).
 """
 
 from __future__ import annotations
@@ -177,6 +178,26 @@ class MultipedEnv(gym.Env):
 
     def close(self) -> None:
         self.sim.close()
+
+    def twin(self, **changes: Any) -> MultipedEnv:
+        """A new env of this one's settings — simulator, robot, reward and dynamics options,
+        render mode and size — with `changes` (constructor keywords) replaced, e.g.
+        ``env.twin(faults=[])``. It has the faults this env resets to (``options["faults"]``),
+        not a switch made since reset, and no GUI window unless ``gui=True`` is a change."""
+        settings = {
+            "sim": self.sim_name,
+            "spec": self.robot,
+            "render_mode": self.render_mode,
+            "render_size": self.render_size,
+            **self.options,
+        }
+        unknown = sorted(set(changes) - set(settings) - {"gui"})
+        if unknown:
+            raise TypeError(
+                f"twin() got unknown settings {unknown}: it takes {sorted([*settings, 'gui'])}"
+            )
+        settings.update(changes)
+        return MultipedEnv(settings.pop("sim"), **settings)
 
     # --- faults --------------------------------------------------------------------
     @property

@@ -1,7 +1,10 @@
 """Matplotlib figures of learning: learning curves, the paper's Fig. 3-style gait diagram,
-filmstrips, when rules appeared, adaptation to a fault and benchmark curves (every figure of
-the kit's runners is drawn here; the runners only save them). Headless-safe: pyplot is
-imported only when a figure is made, and the CLI saves with the Agg backend.
+filmstrips, when rules appeared, adaptation to a fault, benchmark curves and the figures of
+the widgets (`gait_frame`, `training_progress`): every figure of the kit is drawn here; the
+runners only save them, the widgets only show them. The widgets' figures are Agg figures
+without pyplot (`viz.agg_figure`), so a notebook shows them only inside their widget.
+Headless-safe: pyplot is imported only when a figure is made, and the CLI saves with the
+Agg backend.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import numpy as np
 
 from multiped_lite.files import atomic_write
 from multiped_lite.robot import RobotSpec
+from multiped_lite.viz import FAULT  # (a fault's switch and its modules: red)
 
 TYPE_COLORS = {"S": "#3373d9", "L": "#e6801f"}
 
@@ -174,6 +178,134 @@ def _rule_marks(ax, summary: dict, y: float) -> None:
             if name == "fault-module rule":
                 label = "rules naming module " + ", ".join(map(str, sorted(modules)))
             ax.plot(ts, np.full(len(ts), y), m, color=c, ms=s, ls="", label=label)
+
+
+def _fault_text(faults) -> str:
+    return ", ".join(str(f) for f in faults) if faults else "repaired"
+
+
+def _fault_lines(ax, switches, label: bool) -> None:
+    """A vertical line at every fault switch ``(tick, faults)`` of a run (after tick 0)."""
+    for k, (t, faults) in enumerate(s for s in switches if s[0] > 0):
+        text = f"fault {_fault_text(faults)}" if faults else "repaired"
+        ax.axvline(t, color=FAULT, lw=1.1, ls="-" if faults else ":", label=text if label else None)
+        if not label and k == 0:
+            ax.text(t, ax.get_ylim()[1], " fault", color=FAULT, fontsize=6, va="top")
+
+
+def gait_frame(
+    spec: RobotSpec,
+    levels: Sequence[int],
+    tick: int,
+    *,
+    snap=None,
+    faults: Sequence = (),
+    switches: Sequence[tuple[int, Sequence]] = (),
+    n_ticks: int | None = None,
+):
+    """The gait player's figure at `tick`: the robot (the lite snapshot `snap`, if given),
+    the level every module sends and, for a run with fault `switches` ``[(tick, faults)]``,
+    a timeline of the run's `n_ticks` with the switches and this tick. The modules of the
+    `faults` in force are drawn red (robot) and hatched (levels)."""
+    from multiped_lite.faults import parse_faults
+    from multiped_lite.viz import COLORS, agg_figure, draw_side, draw_top
+
+    faulty = {f.module - 1 for f in parse_faults(list(faults)) if f.module is not None}
+    timeline = bool(switches) and n_ticks is not None
+    fig = agg_figure(720, 340 if timeline else 300)
+    low = 0.2 if timeline else 0.0
+    if snap is not None:
+        draw_top(
+            fig.add_axes((0.05, 0.45 + low / 2, 0.5, 0.45 - low / 2)), snap, spec, faulty=faulty
+        )
+        draw_side(fig.add_axes((0.05, 0.08 + low, 0.5, 0.25 - low / 2)), snap, spec, faulty=faulty)
+        ax = fig.add_axes((0.63, 0.12 + low, 0.35, 0.75 - low))
+    else:
+        ax = fig.add_axes((0.1, 0.12 + low, 0.85, 0.75 - low))
+    n = spec.n_modules
+    bars = ax.bar(
+        np.arange(1, n + 1),
+        np.asarray(levels) + 0.15,
+        bottom=-0.15,
+        color=[COLORS[t] for t in spec.pattern],
+    )
+    for i in sorted(faulty):
+        bars[i].set_edgecolor(FAULT)
+        bars[i].set_hatch("///")
+        bars[i].set_linewidth(1.5)
+    ax.set_ylim(-0.3, spec.n_levels - 0.5)
+    ax.set_yticks(range(spec.n_levels))
+    ax.set_xticks(range(1, n + 1))
+    ax.set_xlabel("module" + (" (hatched: faulty)" if faulty else ""), fontsize=7)
+    title = f"tick {tick}: level sent per module"
+    if faults:
+        title += f"\nfault: {_fault_text(faults)}"
+    ax.set_title(title, fontsize=8, color=FAULT if faults else "k")
+    ax.tick_params(labelsize=6)
+    if timeline:
+        _timeline(fig.add_axes((0.05, 0.07, 0.93, 0.06)), tick, switches, n_ticks)
+    return fig
+
+
+def _timeline(ax, tick: int, switches, n_ticks: int) -> None:
+    """The run's ticks, the spans with a fault shaded, and `tick` marked."""
+    edges = [*(t for t, _ in switches), n_ticks]
+    for (t0, faults), t1 in zip(switches, edges[1:], strict=True):
+        if faults:
+            ax.axvspan(t0 + 0.5, t1 + 0.5, color=FAULT, alpha=0.3, lw=0)
+    ax.axvline(tick, color="k", lw=1.5)
+    ax.set_xlim(0.5, n_ticks + 0.5)
+    ax.set_yticks([])
+    ax.tick_params(labelsize=6)
+    ax.set_title("run (red: faulty robot), this tick in black", fontsize=7, loc="left")
+
+
+def training_progress(
+    spec: RobotSpec,
+    *,
+    greedy: Sequence[tuple[int, float]],
+    forward_m: np.ndarray,
+    counts: Sequence[tuple[int, int, int, int]],
+    window: int,
+    target: float | None = None,
+    switches: Sequence[tuple[int, Sequence]] = (),
+):
+    """The training dashboard's figure: greedy speed, the speed walked over the last
+    `window` ticks and the accepted rules ``(tick, general, type, module)`` over the run's
+    ticks, with its fault `switches` ``[(tick, faults)]`` as vertical lines."""
+    from multiped_lite.viz import agg_figure
+
+    ticks = len(forward_m)
+    fig = agg_figure(720, 280)
+    ax = fig.add_axes((0.08, 0.17, 0.4, 0.7))
+    if len(greedy):
+        g = np.array(greedy)
+        ax.plot(g[:, 0], g[:, 1], "o-", ms=3, label="greedy")
+    if target is not None:
+        ax.axhline(target, color="0.4", ls="--", lw=1, label="target")
+    if ticks:
+        k = max(1, min(window, ticks))
+        f = np.concatenate([[0.0], forward_m])
+        walked = (f[k:] - f[:-k]) / spec.body_length_m / (k * spec.tick_s)
+        ax.plot(np.arange(k, ticks + 1), walked, lw=1, label=f"walked ({k} ticks)")
+    _fault_lines(ax, [s for s in switches if s[0] < ticks], label=True)
+    ax.set_xlabel("tick", fontsize=7)
+    ax.set_ylabel("BL/s", fontsize=7)
+    ax.set_title("speed", fontsize=8)
+    ax.tick_params(labelsize=6)
+    if ticks:
+        ax.legend(fontsize=6)
+    bx = fig.add_axes((0.58, 0.17, 0.4, 0.7))
+    if ticks:
+        c = np.array([(0, 0, 0, 0), *counts])
+        for col, name in enumerate(("general", "type", "module"), start=1):
+            bx.step(c[:, 0], c[:, col], where="post", label=f"{name} rules")
+        bx.legend(fontsize=6)
+        _fault_lines(bx, [s for s in switches if s[0] < ticks], label=False)
+    bx.set_xlabel("tick", fontsize=7)
+    bx.set_title("accepted rules", fontsize=8)
+    bx.tick_params(labelsize=6)
+    return fig
 
 
 def benchmark_curves(result: dict):

@@ -26,6 +26,9 @@ What a controller must have, and what `train` uses when it has it, is
 writes its state here (`save_checkpoint`); `multiped_lite.checkpoint` reads it back and
 resumes the run (it imports this module, never the reverse). ``config=`` (an
 `multiped_lite.config.Experiment`) is kept on the result and in every checkpoint.
+
+`Trainer` is the same run stepped from outside, a tick at a time: ``train(...)`` is
+``Trainer(...).run()``; the training dashboard draws between its ticks.
 """
 
 from __future__ import annotations
@@ -168,24 +171,158 @@ def train(
     `faults_at` ``{tick: ["reverse:4", ...]}``: the fault schedule (module doc).
     `config`: the `Experiment` the run was made from (its sim, robot, ticks, seed and
     reward must be the run's), kept as ``result.config`` and in the checkpoints.
+    ``train(...)`` is ``Trainer(...).run(progress)``: `Trainer` steps the same run tick by tick.
     """
-    base = check_env(env)
+    trainer = Trainer(
+        env,
+        controller,
+        ticks,
+        seed=seed,
+        eval_every=eval_every,
+        eval_env=eval_env,
+        checkpoint_path=checkpoint_path,
+        checkpoint_every=checkpoint_every,
+        faults_at=faults_at,
+        config=config,
+    )
+    return trainer.run(progress)
+
+
+class Trainer:
+    """A training run stepped from outside: the run of `train` (same arguments, same
+    result, bitwise), one tick at a time.
+
+    >>> from multiped_lite.baselines.qlearning import QLearning
+    >>> from multiped_lite.env import make_env
+    >>> trainer = Trainer(make_env("lite"), QLearning(random_state=0), 40, eval_every=20)
+    >>> [t for t in trainer.steps(until=25)][-1], trainer.tick
+    (25, 25)
+    >>> trainer.run().greedy == train(make_env("lite"), QLearning(random_state=0), 40,
+    ...                               eval_every=20).greedy
+    True
+
+    `steps` yields every tick once it is done (the caller may draw, stop and go on later),
+    `run` finishes the run, `extend` makes it longer (and adds fault switches), `so_far` is
+    the `TrainResult` of the ticks done. ``.result`` is the result being filled in.
+    """
+
+    def __init__(
+        self,
+        env,
+        controller: Controller,
+        ticks: int,
+        *,
+        seed: int = 0,
+        eval_every: int = 50,
+        eval_env=None,
+        checkpoint_path=None,
+        checkpoint_every: int | None = None,
+        faults_at: dict | None = None,
+        config: Experiment | None = None,
+    ):
+        base = check_env(env)
+        spec = base.robot
+        check_controller(controller, spec)
+        ticks = check_ticks(ticks, spec.n_modules)
+        seed = check_seed(seed)
+        check_int(eval_every, "eval_every", 0, none_ok=True)
+        if eval_env is not None:
+            check_env(eval_env, spec, "eval_env")
+        schedule = check_schedule(faults_at, spec, ticks)
+        check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
+        if checkpoint_every is not None and checkpoint_path is None:
+            raise ValueError(f"checkpoint_every={checkpoint_every} needs a checkpoint_path")
+        if checkpoint_every is not None:  # written during the run: refused now, not then
+            check_target(checkpoint_path, "checkpoint_path")
+            checkpoint_class(controller)
+        config = check_config(config, base.sim_name, spec, base.options, ticks, seed)
+        res = empty_result(base, seed, ticks, faults_at=schedule, config=config)
+        self._loop = _Loop(
+            env, controller, res, eval_every, eval_env, checkpoint_path, checkpoint_every
+        )
+        self._loop.obs, _ = env.reset(seed=seed)
+        self._loop.switch_faults(0)
+        self.tick = 0
+        """The ticks done."""
+
+    @property
+    def result(self) -> TrainResult:
+        """The result being filled in (arrays of the whole run; ticks 1..`tick` done)."""
+        return self._loop.res
+
+    @property
+    def controller(self) -> Controller:
+        return self._loop.controller
+
+    @property
+    def env(self):
+        return self._loop.env
+
+    def steps(self, until: int | None = None):
+        """Run ticks up to `until` (default: the end of the run), yielding each one done."""
+        end = self.result.ticks if until is None else check_int(until, "until", self.tick)
+        if end > self.result.ticks:
+            raise ValueError(f"until={end} is past the run's {self.result.ticks} ticks")
+        while self.tick < end:
+            self._loop.step(self.tick + 1)
+            self.tick += 1
+            yield self.tick
+        self._loop.finish()
+
+    def run(self, progress: bool | None = None) -> TrainResult:
+        """The remaining ticks (a tqdm bar if `progress`, see `train`); the whole result."""
+        bar = _progress_bar(self.result.ticks - self.tick, progress)
+        for _ in self.steps():
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        return self.result
+
+    def extend(self, ticks: int, faults_at: dict | None = None) -> None:
+        """Make the run `ticks` ticks long in all, with the fault switches `faults_at` (of
+        ticks not done yet: a switch after the current tick acts from the next one)."""
+        res = self.result
+        spec = self._loop.env.unwrapped.robot
+        ticks = check_ticks(ticks, spec.n_modules)
+        if ticks < res.ticks:
+            raise ValueError(f"ticks={ticks}: the run is already {res.ticks} ticks long")
+        more = check_schedule(faults_at, spec, ticks)
+        for t in more:
+            if t < self.tick or t in res.faults_at:
+                raise ValueError(
+                    f"faults_at: tick {t} is done or has its switch already (the run is at "
+                    f"tick {self.tick}, its schedule {sorted(res.faults_at)})"
+                )
+        res = res.extended(ticks)
+        res.faults_at = dict(sorted({**res.faults_at, **more}.items()))
+        self._loop.res = res
+        if self.tick in more:
+            self._loop.switch_faults(self.tick)
+
+    def so_far(self) -> TrainResult:
+        """A copy of the result cut at the ticks done (the switches made so far)."""
+        res, k = self.result, self.tick
+        self._loop.finish()
+        cut = {name: getattr(res, name)[:k].copy() for name in _ARRAYS}
+        return dataclasses.replace(
+            res,
+            ticks=k,
+            cycles=list(res.cycles),
+            greedy=list(res.greedy),
+            rules_first_seen=dict(res.rules_first_seen),
+            faults_at={t: list(f) for t, f in res.faults_at.items() if t < k},
+            **cut,
+        )
+
+
+_ARRAYS = ("obs", "actions", "progress_m", "forward_m")
+
+
+def empty_result(base: MultipedEnv, seed: int, ticks: int, **fields) -> TrainResult:
+    """A `TrainResult` of `ticks` ticks on the env `base`, nothing done yet."""
     spec = base.robot
-    check_controller(controller, spec)
-    ticks = check_ticks(ticks, spec.n_modules)
-    seed = check_seed(seed)
-    check_int(eval_every, "eval_every", 0, none_ok=True)
-    if eval_env is not None:
-        check_env(eval_env, spec, "eval_env")
-    schedule = check_schedule(faults_at, spec, ticks)
-    check_int(checkpoint_every, "checkpoint_every", 1, none_ok=True)
-    if checkpoint_every is not None and checkpoint_path is None:
-        raise ValueError(f"checkpoint_every={checkpoint_every} needs a checkpoint_path")
-    if checkpoint_every is not None:  # written during the run: refused now, not then
-        check_target(checkpoint_path, "checkpoint_path")
-        checkpoint_class(controller)
-    config = check_config(config, base.sim_name, spec, base.options, ticks, seed)
-    res = TrainResult(
+    return TrainResult(
         sim=base.sim_name,
         pattern=spec.pattern,
         seed=int(seed),
@@ -196,13 +333,8 @@ def train(
         forward_m=np.zeros(ticks),
         tick_s=spec.tick_s,
         body_length_m=spec.body_length_m,
-        faults_at=schedule,
-        config=config,
+        **fields,
     )
-    obs, _ = env.reset(seed=seed)
-    loop = _Loop(env, controller, res, eval_every, eval_env, checkpoint_path, checkpoint_every)
-    loop.switch_faults(0)
-    return loop.run(obs, 1, progress)
 
 
 def check_env(env, spec=None, name: str = "env") -> MultipedEnv:
@@ -314,13 +446,14 @@ class _Loop:
         self.env, self.controller, self.res = env, controller, res
         self.eval_every = int(eval_every or 0)
         self.greedy_fn = controller.greedy_action if isinstance(controller, Greedy) else None
+        self.observe_step = (
+            controller.observe_step if isinstance(controller, StepObserver) else None
+        )
         if self.eval_every and self.greedy_fn is not None and eval_env is None:
-            from multiped_lite.env import make_env
-
-            base = env.unwrapped
-            eval_env = make_env(base.sim_name, spec=base.robot, **base.options)
+            eval_env = env.unwrapped.twin()
         self.eval_env = eval_env
         self.ckpt_path, self.ckpt_every = ckpt_path, ckpt_every
+        self.obs = None  # the input before the next tick
 
     def switch_faults(self, tick: int) -> None:
         """Apply the schedule's change after `tick` to the training and evaluation robots."""
@@ -339,48 +472,54 @@ class _Loop:
         if past:
             self.eval_env.unwrapped.set_faults(self.res.faults_at[max(past)], persist=True)
 
-    def run(self, obs, start: int, progress: bool | None, on_tick=None) -> TrainResult:
-        """Ticks `start`..`res.ticks` from input `obs`; ``on_tick(t)`` after each tick. The
-        input after the last tick is kept in ``self.obs`` (to continue)."""
-        env, controller, res = self.env, self.controller, self.res
-        observe_step = controller.observe_step if isinstance(controller, StepObserver) else None
-        bar = _progress_bar(res.ticks - start + 1, progress)
-        for t in range(start, res.ticks + 1):
-            c0 = time.perf_counter()
-            a = controller.act(obs, t)
-            c1 = time.perf_counter()
-            res.obs[t - 1] = obs
-            res.actions[t - 1] = a
-            obs, r, _, _, info = env.step(a)
-            c2 = time.perf_counter()
-            if observe_step is not None:
-                observe_step(obs, r, info)
-            if info["cycle"] is not None:
-                res.cycles.append(info["cycle"])
-                controller.observe_cycle(**info["cycle"])
-            c3 = time.perf_counter()
-            res.controller_s += (c1 - c0) + (c3 - c2)
-            res.sim_s += c2 - c1
-            res.progress_m[t - 1] = r
-            res.forward_m[t - 1] = info["forward_m"]
-            if self.greedy_fn is not None and self.eval_every:
-                if t % self.eval_every == 0 or t == res.ticks:
-                    res.greedy.append((t, evaluate(self.eval_env, self.greedy_fn).bl_per_s))
-            if res.faults_at:
-                self.switch_faults(t)
-            if self.ckpt_every and t % self.ckpt_every == 0 and t < res.ticks:
-                save_checkpoint(self.ckpt_path, self, t)
-            if on_tick is not None:
-                on_tick(t)
+    def step(self, t: int) -> None:
+        """Tick `t` from the input ``self.obs``: decide, move, learn, measure, switch faults,
+        checkpoint."""
+        controller, res, obs = self.controller, self.res, self.obs
+        c0 = time.perf_counter()
+        a = controller.act(obs, t)
+        c1 = time.perf_counter()
+        res.obs[t - 1] = obs
+        res.actions[t - 1] = a
+        obs, r, _, _, info = self.env.step(a)
+        c2 = time.perf_counter()
+        if self.observe_step is not None:
+            self.observe_step(obs, r, info)
+        if info["cycle"] is not None:
+            res.cycles.append(info["cycle"])
+            controller.observe_cycle(**info["cycle"])
+        c3 = time.perf_counter()
+        res.controller_s += (c1 - c0) + (c3 - c2)
+        res.sim_s += c2 - c1
+        res.progress_m[t - 1] = r
+        res.forward_m[t - 1] = info["forward_m"]
+        self.obs = obs
+        if self.greedy_fn is not None and self.eval_every:
+            if t % self.eval_every == 0 or t == res.ticks:
+                res.greedy.append((t, evaluate(self.eval_env, self.greedy_fn).bl_per_s))
+        if res.faults_at:
+            self.switch_faults(t)
+        if self.ckpt_every and t % self.ckpt_every == 0 and t < res.ticks:
+            save_checkpoint(self.ckpt_path, self, t)
+
+    def finish(self) -> None:
+        """Record when the controller's rules were first accepted (so far)."""
+        ctl = self.controller
+        self.res.rules_first_seen = dict(ctl.first_seen_) if isinstance(ctl, RuleLearner) else {}
+
+    def run(self, obs, start: int, progress: bool | None) -> TrainResult:
+        """Ticks `start`..`res.ticks` from input `obs` (a resumed run); the input after the
+        last tick is kept in ``self.obs``."""
+        self.obs = obs
+        bar = _progress_bar(self.res.ticks - start + 1, progress)
+        for t in range(start, self.res.ticks + 1):
+            self.step(t)
             if bar is not None:
                 bar.update(1)
         if bar is not None:
             bar.close()
-        self.obs = obs
-        res.rules_first_seen = (
-            dict(controller.first_seen_) if isinstance(controller, RuleLearner) else {}
-        )
-        return res
+        self.finish()
+        return self.res
 
 
 def _plain(value):

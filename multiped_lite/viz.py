@@ -25,14 +25,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Collection
+
     from multiped_lite.robot import RobotSpec
     from multiped_lite.sim.base import LiteSnapshot
 
 COLORS = {"body": "#b9bcc4", "S": "#3373d9", "L": "#e68026", "belly": "#7a7d85"}
 LOADED = "#1a9e3a"  # loaded tips and points
+FAULT = "#d62728"  # the limbs of a faulty module
 
 
-def _figure(width: int, height: int, dpi: int = 100):
+def agg_figure(width: int, height: int, dpi: int = 100):
+    """A matplotlib Figure of `width` x `height` pixels on the Agg canvas (no pyplot: a
+    notebook does not show it by itself, nothing is kept open)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -41,8 +46,16 @@ def _figure(width: int, height: int, dpi: int = 100):
     return fig
 
 
-def draw_top(ax, snap: LiteSnapshot, spec: RobotSpec, *, span_m: float | None = None) -> None:
-    """Top view of the robot (world frame, metres) on a matplotlib Axes."""
+def draw_top(
+    ax,
+    snap: LiteSnapshot,
+    spec: RobotSpec,
+    *,
+    span_m: float | None = None,
+    faulty: Collection[int] = (),
+) -> None:
+    """Top view of the robot (world frame, metres) on a matplotlib Axes; the limbs of the
+    modules in `faulty` (0-based) are drawn red and dashed."""
     from matplotlib.patches import Polygon
 
     ax.add_patch(Polygon(snap.body_corners, closed=True, fc=COLORS["body"], ec="k", lw=0.8))
@@ -53,7 +66,8 @@ def draw_top(ax, snap: LiteSnapshot, spec: RobotSpec, *, span_m: float | None = 
         for k in (0, 1):
             j = 2 * i + k
             (hx, hy), (tx, ty) = snap.hips_xy[j], snap.tips_xy[j]
-            ax.plot([hx, tx], [hy, ty], color=COLORS[t], lw=2.5, solid_capstyle="round")
+            color, ls = (FAULT, (0, (2, 1))) if i in faulty else (COLORS[t], "-")
+            ax.plot([hx, tx], [hy, ty], color=color, ls=ls, lw=2.5, solid_capstyle="round")
             if loads[i] > 1e-6:
                 ax.plot(tx, ty, "o", color=LOADED, ms=3 + 5 * loads[i] / scale)
     p = snap.pose
@@ -66,8 +80,9 @@ def draw_top(ax, snap: LiteSnapshot, spec: RobotSpec, *, span_m: float | None = 
     ax.tick_params(labelsize=6)
 
 
-def draw_side(ax, snap: LiteSnapshot, spec: RobotSpec) -> None:
-    """Schematic side view (body frame): support points, the ground line, loaded points."""
+def draw_side(ax, snap: LiteSnapshot, spec: RobotSpec, *, faulty: Collection[int] = ()) -> None:
+    """Schematic side view (body frame): support points, the ground line, loaded points;
+    the support points of the modules in `faulty` (0-based) in red."""
     z = snap.pose.z
     hl, hh = spec.body_length_m / 2, spec.module_height_m / 2
     ax.fill_between([-hl, hl], [z - hh] * 2, [z + hh] * 2, color=COLORS["body"], ec="k", lw=0.8)
@@ -75,12 +90,14 @@ def draw_side(ax, snap: LiteSnapshot, spec: RobotSpec) -> None:
     g1 = -np.tan(snap.pitch)
     xs = np.array([-hl * 1.3, hl * 1.3])
     ax.plot(xs, g1 * xs, color="0.3", lw=1)
-    for x, d, kind, load in zip(
-        snap.point_x, snap.point_depth, snap.point_kind, snap.point_load, strict=True
+    n = spec.n_modules
+    for k, (x, d, kind, load) in enumerate(
+        zip(snap.point_x, snap.point_depth, snap.point_kind, snap.point_load, strict=True)
     ):
         if kind == "belly":
             continue
-        ax.plot([x, x], [z, z - d], color=COLORS[kind], lw=2.5, solid_capstyle="round")
+        color = FAULT if k < n and k in faulty else COLORS[kind]
+        ax.plot([x, x], [z, z - d], color=color, lw=2.5, solid_capstyle="round")
         if load > 1e-6:
             ax.plot(x, z - d, "o", color=LOADED, ms=5)
     for x, d, kind, load in zip(
@@ -96,7 +113,7 @@ def draw_side(ax, snap: LiteSnapshot, spec: RobotSpec) -> None:
 
 def render_lite(snap: LiteSnapshot, spec: RobotSpec, width: int = 320, height: int = 240):
     """An RGB frame (height, width, 3) uint8: the top view above the side view."""
-    fig = _figure(width, height)
+    fig = agg_figure(width, height)
     top = fig.add_axes((0.08, 0.40, 0.9, 0.53))
     side = fig.add_axes((0.08, 0.07, 0.9, 0.22))
     draw_top(top, snap, spec)

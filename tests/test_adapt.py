@@ -231,10 +231,8 @@ def test_baselines_under_a_fault_count_every_tick(method):
 
 
 def test_adapt_writes_summary_and_plot(tmp_path):
-    s = adapt(
-        "lite", fault="reverse:4", at=150, ticks=300, seed=0, out=tmp_path,
-        healthy_bl_per_s=0.12, faulty_bl_per_s=0.11,
-    )  # fmt: skip
+    run = KIT.replace(ticks=300, faults={150: ["reverse:4"]})
+    s = adapt(run, out=tmp_path, healthy_bl_per_s=0.12, faulty_bl_per_s=0.11)
     saved = json.loads((tmp_path / "summary.json").read_text())
     for key in (
         "sim", "pattern", "seed", "ticks", "fault", "at", "fraction_before", "fraction_after",
@@ -247,6 +245,11 @@ def test_adapt_writes_summary_and_plot(tmp_path):
     assert s["fault_modules"] == [4]
     assert (tmp_path / "adaptation.png").stat().st_size > 10_000
     assert (tmp_path / "rules.md").exists() and (tmp_path / "rules.json").exists()
+    # besides the summary: the trained network and its run, on the faulty robot
+    assert s.experiment == run and s.run.faults_at == {150: ["reverse:4"]}
+    assert s.network.rules_.to_records() == json.loads((tmp_path / "rules.json").read_text())
+    assert [list(g) for g in s.run.greedy] == saved["greedy_curve"]
+    assert json.loads(json.dumps(s)) == saved | {"wall_s": s["wall_s"]} and dict(s) == s.summary
 
 
 @pytest.mark.parametrize(

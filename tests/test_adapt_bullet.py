@@ -4,6 +4,7 @@ import numpy as np
 
 from multiped_lite import RobotSpec, make_env
 from multiped_lite.baselines.simple import FixedPolicy
+from multiped_lite.config import KIT
 from multiped_lite.experiments import adapt
 from multiped_lite.gaits import gait_table
 from multiped_lite.policy import TablePolicy, evaluate
@@ -47,17 +48,8 @@ def test_reversed_l_motor_recovers_with_rules_for_that_module_only():
     target = evaluate(make_env("bullet", faults=[FAULT]), _walk(mirror_module=4)).bl_per_s
     healthy = evaluate(make_env("bullet"), _walk()).bl_per_s
     assert target > 0.9 * healthy  # the fault can be fully compensated
-    s = adapt(
-        "bullet",
-        fault=FAULT,
-        at=500,
-        ticks=1000,
-        seed=1,
-        out=None,
-        eval_every=100,
-        healthy_bl_per_s=healthy,
-        faulty_bl_per_s=target,
-    )
+    run = KIT.replace(sim="bullet", ticks=1000, seed=1, eval_every=100, faults={500: [FAULT]})
+    s = adapt(run, out=None, healthy_bl_per_s=healthy, faulty_bl_per_s=target)
     assert s["fraction_after"] is not None and s["fraction_after"] >= 0.85
     assert s["recovery_ticks"] is not None
     assert s["specific_rules_for_fault_module"] >= 1

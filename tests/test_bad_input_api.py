@@ -20,9 +20,17 @@ from multiped_lite.baselines.evolution import evolve
 from multiped_lite.baselines.hillclimb import HillClimb
 from multiped_lite.baselines.qlearning import QLearning
 from multiped_lite.baselines.simple import RandomPolicy, hand_policy
-from multiped_lite.config import KIT
+from multiped_lite.config import KIT, preset
 from multiped_lite.env import make_env
-from multiped_lite.experiments import adapt, build, reproduce, run_benchmark, run_method
+from multiped_lite.experiments import (
+    BenchmarkPlan,
+    adapt,
+    build,
+    reproduce,
+    run_benchmark,
+    run_method,
+)
+from multiped_lite.experiments.adaptation import DEFAULT
 from multiped_lite.experiments.benchmark import experiment_for, previous_result
 from multiped_lite.files import write_text
 from multiped_lite.gaits import play
@@ -183,29 +191,59 @@ RUNNER_CASES = [
         "'SLSLSL'",
     ),
     _case("train-controller", lambda p: train(_lite(), object(), 5), TypeError, "act"),
-    _case("reproduce-seed", lambda p: reproduce(seed=-1, out=p / "o"), ValueError, "seed=-1"),
+    _case(
+        "reproduce-seed",
+        lambda p: reproduce(KIT.replace(seed=-1), out=p / "o"),
+        ValueError,
+        "seed=-1",
+    ),
     _case(
         "reproduce-ticks",
-        lambda p: reproduce(ticks=99999999999999, out=p / "o"),
+        lambda p: reproduce(KIT.replace(ticks=99999999999999), out=p / "o"),
         ValueError,
         "ticks=99999999999999",
     ),
-    _case("reproduce-sim", lambda p: reproduce("mujoco", out=p / "o"), ValueError, "'mujoco'"),
     _case(
-        "reproduce-variant", lambda p: reproduce(variant="fast", out=p / "o"), ValueError, "'fast'"
+        "reproduce-sim",
+        lambda p: reproduce(KIT.replace(sim="mujoco"), out=p / "o"),
+        ValueError,
+        "'mujoco'",
+    ),
+    _case(
+        "reproduce-variant", lambda p: reproduce(preset("fast"), out=p / "o"), ValueError, "'fast'"
     ),
     _case(
         "reproduce-eval_every",
-        lambda p: reproduce(eval_every=2.5, out=p / "o"),
+        lambda p: reproduce(KIT.replace(eval_every=2.5), out=p / "o"),
         TypeError,
         "eval_every=2.5",
     ),
-    _case("adapt-seed", lambda p: adapt(seed=-1, out=p / "o"), ValueError, "seed=-1"),
-    _case("adapt-at", lambda p: adapt(at=5, ticks=5, out=p / "o"), ValueError, "at=5"),
-    _case("adapt-ticks", lambda p: adapt(ticks=10**12, out=p / "o"), ValueError, "ticks="),
-    _case("adapt-fault", lambda p: adapt(fault="", out=p / "o"), ValueError, "fault=''"),
     _case(
-        "adapt-eval_every", lambda p: adapt(eval_every=0, out=p / "o"), ValueError, "eval_every=0"
+        "adapt-seed", lambda p: adapt(DEFAULT.replace(seed=-1), out=p / "o"), ValueError, "seed=-1"
+    ),
+    _case(
+        "adapt-at",
+        lambda p: adapt(KIT.replace(ticks=5, faults={5: ["reverse:4"]}), out=p / "o"),
+        ValueError,
+        "tick=5",
+    ),
+    _case(
+        "adapt-ticks",
+        lambda p: adapt(DEFAULT.replace(ticks=10**12), out=p / "o"),
+        ValueError,
+        "ticks=",
+    ),
+    _case(
+        "adapt-fault",
+        lambda p: adapt(KIT.replace(faults={5: ["melt:4"]}), out=p / "o"),
+        ValueError,
+        "'melt:4'",
+    ),
+    _case(
+        "adapt-eval_every",
+        lambda p: adapt(DEFAULT.replace(eval_every=0), out=p / "o"),
+        ValueError,
+        "eval_every=0",
     ),
     _case(
         "adapt-oracle-nan",
@@ -227,9 +265,9 @@ RUNNER_CASES = [
     ),
     _case(
         "reproduce-config-and-variant",
-        lambda p: reproduce(config=KIT, variant="paper", out=p / "o"),
+        lambda p: reproduce(KIT, variant="paper", out=p / "o"),
         TypeError,
-        "variant='paper' or config",
+        "variant",
     ),
     _case("reproduce-config-type", lambda p: reproduce(config={}, out=p / "o"), TypeError, "{}"),
     _case(
@@ -238,41 +276,71 @@ RUNNER_CASES = [
         ValueError,
         "one fault entry",
     ),
-    _case("bench-methods-empty", lambda p: run_benchmark(methods=()), ValueError, "methods=()"),
+    _case(
+        "bench-methods-empty",
+        lambda p: run_benchmark(BenchmarkPlan(methods=())),
+        ValueError,
+        "methods=()",
+    ),
     _case(
         "bench-methods-twice",
-        lambda p: run_benchmark(methods=("walk", "walk")),
+        lambda p: run_benchmark(BenchmarkPlan(methods=("walk", "walk"))),
         ValueError,
         "walk more than once",
     ),
     _case(
         "bench-sims-twice",
-        lambda p: run_benchmark(sims=("lite", "lite"), methods=("walk",)),
+        lambda p: run_benchmark(BenchmarkPlan(sims=("lite", "lite"), methods=("walk",))),
         ValueError,
         "lite more than once",
     ),
     _case(
         "bench-patterns-twice",
-        lambda p: run_benchmark(methods=("walk",), patterns=("SL", "SL")),
+        lambda p: run_benchmark(BenchmarkPlan(methods=("walk",), patterns=("SL", "SL"))),
         ValueError,
         "SL more than once",
     ),
-    _case("bench-sims-empty", lambda p: run_benchmark(sims=[]), ValueError, r"sims=\[\]"),
-    _case("bench-patterns-str", lambda p: run_benchmark(patterns="SL"), TypeError, "'SL'"),
-    _case("bench-method", lambda p: run_benchmark(methods=("fly",)), ValueError, "'fly'"),
-    _case("bench-sim", lambda p: run_benchmark(sims=("mujoco",)), ValueError, "'mujoco'"),
-    _case("bench-seeds", lambda p: run_benchmark(seeds=0), ValueError, "seeds=0"),
-    _case("bench-eval_every", lambda p: run_benchmark(eval_every=0), ValueError, "eval_every=0"),
+    _case(
+        "bench-sims-empty",
+        lambda p: run_benchmark(BenchmarkPlan(sims=[])),
+        ValueError,
+        r"sims=\[\]",
+    ),
+    _case(
+        "bench-patterns-str",
+        lambda p: run_benchmark(BenchmarkPlan(patterns="SL")),
+        TypeError,
+        "'SL'",
+    ),
+    _case(
+        "bench-method",
+        lambda p: run_benchmark(BenchmarkPlan(methods=("fly",))),
+        ValueError,
+        "'fly'",
+    ),
+    _case(
+        "bench-sim",
+        lambda p: run_benchmark(BenchmarkPlan(sims=("mujoco",))),
+        ValueError,
+        "'mujoco'",
+    ),
+    _case("bench-seeds", lambda p: run_benchmark(BenchmarkPlan(seeds=0)), ValueError, "seeds=0"),
+    _case(
+        "bench-eval_every",
+        lambda p: run_benchmark(BenchmarkPlan(eval_every=0)),
+        ValueError,
+        "eval_every=0",
+    ),
     _case("bench-workers", lambda p: run_benchmark(workers=0), ValueError, "workers=0"),
     _case(
         "bench-budget",
-        lambda p: run_benchmark(methods=("walk",), ticks=10**6, baseline_factor=100),
+        lambda p: run_benchmark(BenchmarkPlan(methods=("walk",), ticks=10**6, baseline_factor=100)),
         ValueError,
         "baseline_factor",
     ),
     _case(
         "bench-nothing-to-run",
-        lambda p: run_benchmark(methods=("q-joint",), patterns=("SLSLSLSLS",)),
+        lambda p: run_benchmark(BenchmarkPlan(methods=("q-joint",), patterns=("SLSLSLSLS",))),
         ValueError,
         "nothing to run",
     ),
@@ -426,7 +494,7 @@ OUT_CASES = [
     _case("bench-out-file", lambda p: run_benchmark(out=_file(p)), ValueError, "afile"),
     _case(
         "bench-artefact-folder",
-        lambda p: run_benchmark(methods=("walk",), out=_benchmark_folder(p)),
+        lambda p: run_benchmark(BenchmarkPlan(methods=("walk",)), out=_benchmark_folder(p)),
         ValueError,
         "benchmark.png is a folder",
     ),

@@ -354,7 +354,10 @@ def test_valid_benchmark_passes_lists(place, monkeypatch, capsys):
     monkeypatch.setattr("multiped_lite.experiments.benchmark.run_benchmark", run_benchmark)
     argv = ["benchmark", "--sims", "lite,bullet", "--methods", "spi,walk", "--patterns", "SL,LS"]
     assert main([*argv, "--seeds", "2", "--workers", "1", "--out", "b"]) == 0
-    assert got["args"] == (["lite", "bullet"], ["spi", "walk"], ["SL", "LS"], 2, 1500, 20)
+    from multiped_lite.experiments import BenchmarkPlan
+
+    plan = BenchmarkPlan(("lite", "bullet"), ("spi", "walk"), ("SL", "LS"), seeds=2)
+    assert got["args"] == (plan,) and (plan.ticks, plan.baseline_factor) == (1500, 20)
     assert got["kwargs"] == {"workers": 1, "out": Path("b"), "merge": False, "cluster": None}
 
 

@@ -133,9 +133,9 @@ def test_a_missing_dependency_is_a_user_error(monkeypatch, capsys):
 
 
 def test_a_benchmark_with_nothing_to_run_leaves_no_folder(tmp_path):
-    from multiped_lite.experiments import run_benchmark
+    from multiped_lite.experiments import BenchmarkPlan, run_benchmark
 
     out = tmp_path / "a" / "b"
     with pytest.raises(ValueError, match="nothing to run"):
-        run_benchmark(["lite"], ["q-joint"], ["SLSLSLSL"], 1, 100, 2, out=out)
+        run_benchmark(BenchmarkPlan(["lite"], ["q-joint"], ["SLSLSLSL"], 1, 100, 2), out=out)
     assert not (tmp_path / "a").exists()

@@ -1,6 +1,7 @@
 """End to end in a real browser: JupyterLab runs a notebook with the four widgets in
 headless Chromium (Debian's, driven by Playwright; no browser is downloaded) and the
-widgets really render and talk to the kernel.
+widgets really render and talk to the kernel: the module view's scope marks and legend,
+and the dashboard, player and inspector on a run through a fault.
 
 Skipped only where Chromium is absent and not in CI; with ``CI=true`` it must run.
 ``MULTIPED_SCREENSHOT_DIR=docs/img`` also saves the screenshots there (for the README).
@@ -49,7 +50,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _wait_for_server(url: str, proc: subprocess.Popen, log: Path, timeout: float = 40) -> None:
+def _wait_for_server(url: str, proc: subprocess.Popen, log: Path, timeout: float = 120) -> None:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if proc.poll() is not None:
@@ -152,12 +153,22 @@ def test_widgets_render_in_chromium(chromium, jupyterlab, tmp_path):
             page.locator(".lm-MenuBar-item", has_text="Run").first.click()
             page.locator(".lm-Menu-item", has_text="Run All Cells").first.click()
             try:
-                page.wait_for_selector(".jp-OutputArea-output:has-text('all cells ran')")
-                insp = page.locator(".multiped-rule-inspector")
+                # (two training runs: on a machine shared with other work, minutes)
+                page.wait_for_selector(
+                    ".jp-OutputArea-output:has-text('all cells ran')", timeout=240_000
+                )
+                insp = page.locator(".multiped-rule-inspector").first
                 insp.wait_for(state="visible")
                 for name in WIDGETS[1:]:
-                    page.locator(f".{name}").wait_for(state="visible")
+                    page.locator(f".{name}").first.wait_for(state="visible")
                 page.wait_for_selector(".multiped-training-dashboard :text('tick 300')")
+                for sel in (
+                    ".multiped-training-dashboard.fault-run :text('tick 200')",
+                    ".multiped-gait-player.fault-run :text('faults now')",
+                    ".multiped-rule-inspector.fault-run :text('faults')",
+                    ".scoped-view .mpl-scope-legend",
+                ):
+                    page.wait_for_selector(sel)
             except sync_api.Error:
                 page.screenshot(path=str(tmp_path / "failure.png"), full_page=True)
                 text = page.locator("body").inner_text()
@@ -178,12 +189,81 @@ def test_widgets_render_in_chromium(chromium, jupyterlab, tmp_path):
             assert "module 4" in table and "i=4" in table
             # the figures arrived as images
             for name in ("multiped-training-dashboard", "multiped-gait-player"):
-                box = page.locator(f".{name} img").first.bounding_box()
-                assert box and box["width"] > 300 and box["height"] > 100, name
+                for k in (0, 1):  # the healthy run and the fault run
+                    box = page.locator(f".{name} img").nth(k).bounding_box()
+                    assert box and box["width"] > 300 and box["height"] > 100, (name, k)
+            _check_scope_marks(page)
+            _check_fault_run(page)
             for d in shots:
                 for name in WIDGETS:
                     file = name.removeprefix("multiped-").replace("-", "_") + ".png"
-                    page.locator(f".{name}").screenshot(path=str(d / file))
+                    page.locator(f".{name}").first.screenshot(path=str(d / file))
+                page.locator(".scoped-view").screenshot(path=str(d / "module_view_scopes.png"))
+                for name in ("multiped-gait-player", "multiped-training-dashboard"):
+                    file = name.removeprefix("multiped-").replace("-", "_") + "_fault.png"
+                    page.locator(f".{name}.fault-run").screenshot(path=str(d / file))
         finally:
             browser.close()
     assert (tmp_path / "rule_inspector.png").stat().st_size > 5_000
+
+
+def _check_scope_marks(page) -> None:
+    """The module view of the typed network: every cell coloured by its rule's scope (S
+    modules general, L modules 2 and 6 their type's, module 4 its own) and the legend."""
+    view = page.locator(".scoped-view")
+    view.scroll_into_view_if_needed()  # (JupyterLab does not render cells out of view)
+    rows = view.locator("table.mpl-scopes tr")
+    assert rows.count() == 5  # the header and the four phases
+    for k in range(1, 5):
+        kinds = (
+            rows.nth(k)
+            .locator("td[class^=scope-]")
+            .evaluate_all("cells => cells.map(c => c.className)")
+        )
+        want = ("general", "type", "general", "module", "general", "type")  # modules 1..6
+        assert kinds == [f"scope-{w}" for w in want], kinds
+    cell = view.locator("td.scope-module").first
+    assert cell.inner_text().startswith("M ") and "m/tick" in cell.get_attribute("title")
+    colors = {
+        kind: view.locator(f"td.scope-{kind}").first.evaluate(
+            "c => getComputedStyle(c).backgroundColor"
+        )
+        for kind in ("general", "type", "module")
+    }
+    assert len(set(colors.values())) == 3, colors  # three scopes, three colours
+    legend = view.locator(".mpl-scope-legend").inner_text()
+    for text in ("general rule", "type rule", "module rule", "fallback"):
+        assert text in legend, legend
+    # the widget talks to the kernel: pick module 2, an L module decided by its type's rule
+    view.locator("select").select_option(label="module 2 (L)")
+    page.wait_for_function(
+        "() => document.querySelector('.scoped-view').innerText.includes('[type L rule]')"
+    )
+    assert "m/tick" in view.inner_text()
+
+
+def _check_fault_run(page) -> None:
+    """Dashboard, player and inspector of the run where module 4 is reversed after tick 100."""
+    dash = page.locator(".multiped-training-dashboard.fault-run")
+    dash.scroll_into_view_if_needed()  # (JupyterLab does not render cells out of view)
+    status = dash.inner_text()
+    assert "faults: reverse:4" in status and "module" in status, status
+    player = page.locator(".multiped-gait-player.fault-run")
+    player.scroll_into_view_if_needed()
+    info = player.inner_text()
+    assert "tick 150" in info and "faults now: reverse:4" in info, info
+    assert "robot not drawn" not in info  # the replay had the fault
+    insp = page.locator(".multiped-rule-inspector.fault-run")
+    insp.scroll_into_view_if_needed()
+    text = insp.inner_text()
+    assert "the robot's faults" in text and "reverse:4 after tick 100" in text, text
+    assert "kept apart from its type: module 4" in text
+    assert "r (m/tick)" in insp.locator("table").first.inner_text()
+    # the widget talks to the kernel: module-specific rules only, module 4's marked faulty
+    insp.locator("select").first.select_option("module")
+    page.wait_for_function(
+        "() => { const t = document.querySelector('.multiped-rule-inspector.fault-run table');"
+        " return t && !t.innerText.includes('general\\t'); }"
+    )
+    table = insp.locator("table").first.inner_text()
+    assert "module 4 (faulty)" in table and "(after the fault)" in table, table

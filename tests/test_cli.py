@@ -74,3 +74,40 @@ def test_errors_are_one_line_with_status_2(argv, words, capsys):
     err = capsys.readouterr().err
     assert words in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def _experiment_of(argv: list[str]):
+    from multiped_lite.cli import _experiment, build_parser
+
+    return _experiment(build_parser().parse_args(argv))
+
+
+def test_the_flags_of_every_run_command_make_one_experiment(tmp_path):
+    from multiped_lite.config import KIT, PAPER, write_config
+    from multiped_lite.experiments.adaptation import DEFAULT
+
+    assert _experiment_of(["reproduce"]) == KIT
+    assert _experiment_of(["reproduce", "--variant", "paper", "--seed", "4"]) == PAPER.replace(
+        seed=4
+    )
+    assert _experiment_of(["adapt"]) == DEFAULT
+    got = _experiment_of(["adapt", "--pattern", "SL", "--fault", "reverse:2", "--at", "9"])
+    assert got == KIT.replace(pattern="SL", ticks=3000, faults={9: ["reverse:2"]})
+    path = tmp_path / "c.json"
+    write_config(path, KIT.replace(ticks=100, faults={50: ["stuck:1:0"]}))
+    assert _experiment_of(["adapt", "--config", str(path), "--at", "20"]).faults == (
+        (20, ("stuck:1:0",)),
+    )
+    got = _experiment_of(["config", "paper", "--ticks", "30", "--set", "alpha=0.1"])
+    assert got == PAPER.replace(ticks=30, learner={"alpha": 0.1})
+
+
+def test_the_benchmark_flags_make_one_plan():
+    from multiped_lite.cli import _plan, build_parser
+    from multiped_lite.experiments import BenchmarkPlan
+
+    args = build_parser().parse_args(["benchmark", "--methods", "spi,walk", "--seeds", "3"])
+    assert _plan(args) == BenchmarkPlan(methods=("spi", "walk"), seeds=3)
+    args = build_parser().parse_args(["benchmark", "--seeds", "1001"])
+    with pytest.raises(ValueError, match="--seeds=1001 must be an integer in 1..1000"):
+        _plan(args)

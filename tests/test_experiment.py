@@ -5,10 +5,10 @@ import json
 import pytest
 
 from multiped_lite.cli import main
-from multiped_lite.config import KIT
+from multiped_lite.config import KIT, preset
 from multiped_lite.experiments import build, reproduce
 from multiped_lite.experiments.artefacts import rules_markdown
-from multiped_lite.experiments.benchmark import markdown_table, run_benchmark
+from multiped_lite.experiments.benchmark import BenchmarkPlan, markdown_table, run_benchmark
 from multiped_lite.experiments.core import TIMINGS, rule_counts
 
 
@@ -18,7 +18,8 @@ def _cache(tmp_path_factory, monkeypatch):
 
 
 def test_reproduce_writes_every_artefact(tmp_path):
-    s = reproduce("lite", "SLSL", 150, 1, out=tmp_path, oracle_settings={"max_period": 2})
+    run = KIT.replace(pattern="SLSL", ticks=150, seed=1)
+    s = reproduce(run, out=tmp_path, oracle_settings={"max_period": 2})
     for f in [
         "summary.json",
         "learning_curve.png",
@@ -55,7 +56,8 @@ def test_reproduce_writes_every_artefact(tmp_path):
 def test_reproduce_without_animation_removes_an_earlier_runs_gif(tmp_path):
     (tmp_path / "walk.gif").write_bytes(b"GIF89a of an earlier run")
     (tmp_path / "notes.txt").write_text("mine")
-    reproduce("lite", "SL", 30, 0, out=tmp_path, animate=False, oracle_settings={"max_period": 2})
+    run = KIT.replace(pattern="SL", ticks=30)
+    reproduce(run, out=tmp_path, animate=False, oracle_settings={"max_period": 2})
     assert not (tmp_path / "walk.gif").exists(), "no stale animation beside this run's files"
     assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "gait.png").exists()
 
@@ -65,7 +67,7 @@ def test_rule_table_and_counts():
     assert rule_counts(net.rules_) == {"general": 0, "type": {}, "module": {}}
     assert rules_markdown(net.rules_).startswith("| id | scope |")
     with pytest.raises(ValueError, match="unknown variant"):
-        reproduce(variant="magic", out=None)
+        reproduce(preset("magic"), out=None)
 
 
 def test_benchmark_is_independent_of_parallelism(tmp_path):
@@ -78,8 +80,9 @@ def test_benchmark_is_independent_of_parallelism(tmp_path):
         baseline_factor=2,
         eval_every=20,
     )
-    one = run_benchmark(workers=1, **kw)
-    two = run_benchmark(workers=2, out=tmp_path, **kw)
+    plan = BenchmarkPlan(**kw)
+    one = run_benchmark(plan, workers=1)
+    two = run_benchmark(plan, workers=2, out=tmp_path)
 
     def strip(rows):  # timings differ from run to run, nothing else may
         return [{k: v for k, v in r.items() if k not in TIMINGS} for r in rows]
@@ -98,8 +101,9 @@ def test_benchmark_is_independent_of_parallelism(tmp_path):
 
 def test_benchmark_merge_adds_methods_and_replaces_reruns(tmp_path):
     kw = dict(sims=("lite",), patterns=("SL",), seeds=2, ticks=40, baseline_factor=2)
-    first = run_benchmark(methods=("random", "walk"), workers=1, out=tmp_path, **kw)
-    merged = run_benchmark(methods=("walk", "hillclimb"), workers=1, out=tmp_path, merge=True, **kw)
+    first = run_benchmark(BenchmarkPlan(methods=("random", "walk"), **kw), workers=1, out=tmp_path)
+    plan = BenchmarkPlan(methods=("walk", "hillclimb"), **kw)
+    merged = run_benchmark(plan, workers=1, out=tmp_path, merge=True)
     assert merged["methods"] == ["random", "walk", "hillclimb"]
     keys = sorted((r["method"], r["seed"]) for r in merged["runs"])
     assert keys == sorted((m, s) for m in ("random", "walk", "hillclimb") for s in range(2))
@@ -112,7 +116,9 @@ def test_benchmark_merge_adds_methods_and_replaces_reruns(tmp_path):
     on_disk = json.loads((tmp_path / "benchmark.json").read_text())
     assert len(on_disk["runs"]) == 6
     with pytest.raises(ValueError, match="ticks=40"):
-        run_benchmark(methods=("walk",), out=tmp_path, merge=True, **{**kw, "ticks": 60})
+        run_benchmark(
+            BenchmarkPlan(methods=("walk",), **{**kw, "ticks": 60}), out=tmp_path, merge=True
+        )
     (tmp_path / "benchmark.json").write_text("{}")
     assert main(["benchmark", "--methods", "walk", "--out", str(tmp_path), "--merge"]) == 2
 

@@ -8,14 +8,14 @@ import time
 import pytest
 
 from multiped_lite.cli import main
-from multiped_lite.experiments import run_benchmark, run_method
+from multiped_lite.experiments import BenchmarkPlan, run_benchmark, run_method
 from multiped_lite.experiments.benchmark import experiment_for
 from multiped_lite.experiments.core import TIMINGS
 from multiped_lite.experiments.fanout import InProcess, executor
 
 distributed = pytest.importorskip("distributed")
 
-BENCH = dict(
+BENCH = BenchmarkPlan(
     sims=("lite",),
     methods=("spi", "q-independent", "evolution", "walk"),
     patterns=("SL",),
@@ -51,9 +51,9 @@ def _runs(result: dict) -> list[dict]:
 
 def test_a_benchmark_on_a_cluster_is_the_local_one(cluster, tmp_path):
     t0 = time.perf_counter()
-    here = run_benchmark(workers=1, **BENCH)
+    here = run_benchmark(BENCH, workers=1)
     t1 = time.perf_counter()
-    there = run_benchmark(cluster=cluster.scheduler_address, out=tmp_path, **BENCH)
+    there = run_benchmark(BENCH, cluster=cluster.scheduler_address, out=tmp_path)
     t2 = time.perf_counter()
     print(f"in this process {t1 - t0:.1f} s, on the LocalCluster {t2 - t1:.1f} s")
     assert _runs(here) == _runs(there) and here["summary"] == there["summary"]

@@ -9,7 +9,7 @@ from multiped_lite.cli import main
 from multiped_lite.config import KIT, PAPER, Experiment, read_config
 from multiped_lite.experiments import adapt, reproduce, run_one
 from multiped_lite.experiments.benchmark import experiment_for
-from multiped_lite.experiments.core import TIMINGS, configure
+from multiped_lite.experiments.core import TIMINGS, RunResult
 
 ORACLE = {"max_period": 2}
 
@@ -24,33 +24,39 @@ def _numbers(summary: dict) -> dict:
     return {k: v for k, v in json.loads(json.dumps(summary)).items() if k not in TIMINGS}
 
 
-def test_configure_starts_from_a_preset_or_a_config():
-    assert configure() is KIT and configure(variant="paper") is PAPER
-    assert configure(PAPER, seed=4, ticks=None) == PAPER.replace(seed=4)
-    with pytest.raises(TypeError, match="not both"):
-        configure(KIT, "kit")
+def test_the_runners_take_an_experiment_only():
+    for run in (reproduce, adapt):
+        with pytest.raises(TypeError, match=r"config=\{'seed': 1\} must be a multiped_lite"):
+            run({"seed": 1}, out=None)
+        with pytest.raises(TypeError, match="seed"):
+            run(seed=1, out=None)  # (the fields of a run live in its Experiment)
 
 
 def test_a_reproduce_summary_reproduces_itself(tmp_path):
-    first = reproduce("lite", "SL", 40, 3, out=tmp_path, animate=False, oracle_settings=ORACLE)
+    run = KIT.replace(pattern="SL", ticks=40, seed=3)
+    first = reproduce(run, out=tmp_path, animate=False, oracle_settings=ORACLE)
     exp = read_config(tmp_path / "summary.json")
     assert exp == KIT.replace(pattern="SL", ticks=40, seed=3)
     again = reproduce(config=exp, out=None, oracle_settings=ORACLE)
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert _numbers(saved) == _numbers(first) == _numbers(again)
     assert len(again["greedy_curve"]) == 1 and again["rules_general"] is not None
+    assert isinstance(again, RunResult) and again.experiment == exp
+    assert again.run.greedy == [tuple(g) for g in again["greedy_curve"]]
+    assert again.network.rules_.to_records() == json.loads((tmp_path / "rules.json").read_text())
 
 
 def test_an_adapt_summary_reproduces_itself(tmp_path):
-    kw = dict(healthy_bl_per_s=0.1, faulty_bl_per_s=0.09, eval_every=10)
-    first = adapt("lite", "SL", "reverse:2", 20, 40, 1, variant="paper", out=tmp_path, **kw)
+    kw = dict(healthy_bl_per_s=0.1, faulty_bl_per_s=0.09)
+    run = PAPER.replace(pattern="SL", ticks=40, seed=1, eval_every=10, faults={20: "reverse:2"})
+    first = adapt(run, out=tmp_path, **kw)
     exp = read_config(tmp_path / "summary.json")
-    assert exp == PAPER.replace(
-        pattern="SL", ticks=40, seed=1, eval_every=10, faults={20: ["reverse:2"]}
-    )
+    assert exp == run == first.experiment
     again = adapt(config=exp, out=None, **kw)
     assert _numbers(first) == _numbers(again) and again["fault"] == "reverse:2"
-    changed = adapt(config=exp, out=None, at=30, net_overrides={"alpha": 0.2}, **kw)
+    assert dict(again) == again.summary and again.run.ticks == 40
+    assert again.network.rule_spans_ == first.network.rule_spans_
+    changed = adapt(exp.replace(faults={30: "reverse:2"}, learner={"alpha": 0.2}), out=None, **kw)
     assert changed["at"] == 30 and changed["net_overrides"] == {"alpha": 0.2}
     assert changed["config"]["learner"]["search"]["alpha"] == 0.2
 

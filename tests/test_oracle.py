@@ -2,6 +2,7 @@
 
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,7 +51,7 @@ def test_oracle_is_cached_as_json(tmp_path, monkeypatch):
     files[0].write_text(json.dumps({**first.to_dict(), "bl_per_s": 123.0}))
     assert oracle("bullet", spec, max_period=2).bl_per_s == 123.0, "read from the cache"
     files[0].write_text("{not json")
-    with pytest.warns(UserWarning, match="broken oracle cache"):
+    with pytest.warns(UserWarning, match="refusing the cached oracle file"):
         again = oracle("bullet", spec, max_period=2)
     assert again.bl_per_s == first.bl_per_s
     with pytest.raises(ValueError, match="unknown oracle setting"):
@@ -95,6 +96,9 @@ CACHE_EDITS = [
     ("candidate-keys", lambda d: d["candidates"][0].pop("gait"), r"candidates\[0\]="),
     ("candidate-level", lambda d: d["candidates"][0]["gait"][0].__setitem__(0, 7), "level 7"),
     ("candidate-speed", lambda d: d["candidates"][0].__setitem__("bl_per_s", 1e300), "1e\\+300"),
+    ("model-version", _edit("model_version", 7), "model_version=7: made by another version"),
+    ("model-version-none", _edit("model_version", None), "no model_version"),
+    ("spec", lambda d: d["spec"].__setitem__("tick_s", 0.5), "spec=.*another robot"),
 ]
 
 
@@ -122,7 +126,7 @@ def test_an_edited_cache_file_is_searched_again(tiny_cache, tmp_path, monkeypatc
     doc = json.loads(text)
     edit(doc)
     path.write_text(json.dumps(doc))
-    with pytest.warns(UserWarning, match="broken oracle cache file") as w:
+    with pytest.warns(UserWarning, match="refusing the cached oracle file") as w:
         again = oracle("lite", spec, max_period=2)
     message = str(w[0].message)
     assert str(path) in message and re.search(words, message), message
@@ -139,3 +143,106 @@ def test_a_good_cache_file_is_read_without_a_search(tiny_cache, tmp_path, monkey
 
     monkeypatch.setattr("multiped_lite.baselines.oracle.search", no_search)
     assert oracle("lite", spec, max_period=2).to_dict() == good.to_dict()
+
+
+# the 3D search (class_search): parallel = serial, resumable, journal of another search
+TINY = RobotSpec(pattern="SL", n_levels=2)
+
+
+def _tiny_problem(sim: str, journal=None):
+    from multiped_lite.baselines import class_search as cs
+
+    return cs.Problem(sim, TINY, (), None if journal is None else str(journal))
+
+
+def _as_plain(found) -> dict:
+    return {
+        "bl_per_s": found.bl_per_s,
+        "gait": found.gait.tolist(),
+        "evaluations": found.evaluations,
+        "typed": found.typed,
+        "refined": found.refined,
+    }
+
+
+def test_the_3d_search_over_two_processes_equals_the_serial_search():
+    from multiped_lite.baselines import class_search as cs
+    from multiped_lite.baselines.oracle import full_settings
+
+    settings = full_settings("bullet", {"max_period": 2})
+    extra = [np.array([[1, 0], [0, 1]])]
+    one = cs.search_class(_tiny_problem("bullet"), settings, extra_starts=extra, n_jobs=1)
+    two = cs.search_class(_tiny_problem("bullet"), settings, extra_starts=extra, n_jobs=2)
+    assert _as_plain(one) == _as_plain(two)
+    assert one.bl_per_s > 0.1 and one.evaluations > 10
+
+
+def test_an_interrupted_search_continues_from_its_journal(tmp_path, monkeypatch):
+    from multiped_lite.baselines import class_search as cs
+    from multiped_lite.baselines.oracle import full_settings
+
+    settings = full_settings("bullet", {"max_period": 2})
+    real = cs.evaluate
+    calls = []
+
+    def counted(env, pi, **kw):
+        calls.append(1)
+        if stop_after is not None and len(calls) > stop_after:
+            raise KeyboardInterrupt
+        return real(env, pi, **kw)
+
+    monkeypatch.setattr(cs, "evaluate", counted)
+    stop_after = None
+    fresh = cs.search_class(_tiny_problem("lite"), settings, progress=False, n_jobs=1)
+    total, calls[:] = len(calls), []
+    journal = tmp_path / "journal.jsonl"
+    cs.open_journal(journal, {"search": "tiny"})
+    stop_after = 5
+    with pytest.raises(KeyboardInterrupt):
+        cs.search_class(_tiny_problem("lite", journal), settings, progress=False, n_jobs=1)
+    assert len(journal.read_text().splitlines()) == 1 + 5, "a header and 5 evaluations kept"
+    stop_after, calls[:] = None, []
+    cs.open_journal(journal, {"search": "tiny"})  # the same search: the journal is kept
+    again = cs.search_class(_tiny_problem("lite", journal), settings, progress=False, n_jobs=1)
+    assert _as_plain(again) == _as_plain(fresh)
+    assert len(calls) == total - 5, "only what the journal lacked was evaluated"
+
+
+def test_a_journal_of_another_search_is_replaced_with_a_warning(tmp_path):
+    from multiped_lite.baselines import class_search as cs
+
+    journal = tmp_path / "journal.jsonl"
+    cs.open_journal(journal, {"search": "one"})
+    with journal.open("a") as f:
+        f.write('{"k": "0.1/1.0@12,24", "v": 0.5}\n')
+    with pytest.warns(UserWarning, match="journal .* is of another search"):
+        cs.open_journal(journal, {"search": "two"})
+    assert len(journal.read_text().splitlines()) == 1
+    assert cs.parse_lines(b'{"k": "a", "v": 0.25}\n{"k": "b", "v"\n{"k": "c", "v": NaN}\n') == {
+        "a": 0.25
+    }, "damaged and non-finite lines are skipped"
+
+
+def test_the_3d_oracle_starts_from_the_lite_oracle(tmp_path, monkeypatch):
+    """oracle("bullet") searches in 3D with the lite oracle's gaits among its starts, and
+    the result carries the 3D settings, model version and robot."""
+    from multiped_lite.baselines import class_search as cs
+    from multiped_lite.baselines import oracle as om
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    seen = {}
+    real = cs.search_class
+
+    def spy(problem, settings, *, extra_starts=None, **kw):
+        seen["extra"] = [g.tolist() for g in extra_starts]
+        seen["journal"] = problem.journal
+        return real(problem, settings, extra_starts=extra_starts, **kw)
+
+    monkeypatch.setattr(cs, "search_class", spy)
+    got = oracle("bullet", TINY, max_period=2, n_jobs=1, progress=False)
+    lite = oracle("lite", TINY, max_period=2)
+    assert lite.gait in seen["extra"]
+    assert got.settings["method"] == om.BULLET_METHOD and got.settings["screen_keep"] == 2
+    assert got.model_version == om.model_version("bullet") and got.spec == TINY.to_dict()
+    lines = Path(seen["journal"]).read_text().splitlines()
+    assert len(lines) == 1 + got.evaluations, "a header and every evaluation, kept"

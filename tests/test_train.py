@@ -54,3 +54,45 @@ def test_the_config_of_a_run_is_kept_on_its_result():
     res = train(env, QLearning("SL", random_state=0), 30, eval_every=0, config=config)
     assert res.config is config and res.extended(40).config is config
     assert train(env, QLearning("SL"), 30, eval_every=0).config is None
+
+
+def test_trainer_steps_the_run_of_train():
+    from multiped_lite.train import Trainer
+
+    faults = {20: ["reverse:4"], 45: []}
+    ref = train(make_env("lite"), QLearning(random_state=3), 60, eval_every=25, faults_at=faults)
+    env = make_env("lite")
+    trainer = Trainer(env, QLearning(random_state=3), 30, eval_every=25, faults_at={20: faults[20]})
+    assert list(trainer.steps(until=10)) == list(range(1, 11)) and trainer.tick == 10
+    part = trainer.so_far()
+    assert part.ticks == 10 and np.array_equal(part.actions, ref.actions[:10])
+    assert part.faults_at == {} and part.greedy == []  # the switch after tick 20 is to come
+    trainer.run()
+    assert trainer.tick == 30 and str(env.unwrapped.faults[0]) == "reverse:4"
+    trainer.extend(60, faults_at={45: []})
+    res = trainer.run()
+    assert res is trainer.result and res.faults_at == faults and env.unwrapped.faults == ()
+    assert np.array_equal(res.actions, ref.actions) and np.array_equal(res.obs, ref.obs)
+    assert np.array_equal(res.forward_m, ref.forward_m) and res.cycles == ref.cycles
+    # a greedy check ends every stretch (tick 30 too), the others are train's
+    assert [g for g in res.greedy if g[0] != 30] == ref.greedy
+    with pytest.raises(ValueError, match="already 60 ticks long"):
+        trainer.extend(50)
+    with pytest.raises(ValueError, match="tick 20 is done"):
+        trainer.extend(70, faults_at={20: []})
+    with pytest.raises(ValueError, match="until=80 is past the run's 60 ticks"):
+        list(trainer.steps(until=80))
+
+
+def test_a_switch_after_the_current_tick_is_made_by_extend():
+    from multiped_lite.train import Trainer
+
+    env = make_env("lite")
+    trainer = Trainer(env, QLearning(random_state=0), 10, eval_every=0)
+    trainer.run()
+    trainer.extend(20, faults_at={10: ["stuck:2:1"]})  # after tick 10: acts from tick 11
+    assert [str(f) for f in env.unwrapped.faults] == ["stuck:2:1"]
+    ref = train(
+        make_env("lite"), QLearning(random_state=0), 20, eval_every=0, faults_at={10: ["stuck:2:1"]}
+    )
+    assert np.array_equal(trainer.run().actions, ref.actions)

@@ -136,7 +136,14 @@ def test_inspector_widget_shows_selected_rule(planted):
         RuleInspector(exp)
     # a RuleSet read back from JSON works the same way
     again = RuleInspector(RuleSet.from_dict(net.rules_.to_dict()), exp)
-    assert again.rows() == ins.rows(scope="all")
+    run_only = ("accepted_tick", "after_fault")  # (known from the network, not a rule set)
+
+    def plain(rows):
+        return [{k: v for k, v in d.items() if k not in run_only} for d in rows]
+
+    assert plain(again.rows()) == plain(ins.rows(scope="all"))
+    assert {d["accepted_tick"] for d in again.rows()} == {None}
+    assert {d["accepted_tick"] for d in ins.rows()} == set(net.first_seen_.values())
 
 
 def test_module_view_matches_greedy_action(planted):
@@ -173,12 +180,16 @@ def test_dashboard_is_train_and_updates(dashboard):
     assert res.cycles == ref.cycles and res.rules_first_seen == ref.rules_first_seen
     # rule counts recorded whenever they changed, at cycle closes
     closes = {c["last_tick"] for c in res.cycles}
-    assert len(dash.counts) > 2 and all(t in closes for t, _, _ in dash.counts)
+    assert len(dash.counts) > 2 and all(c[0] in closes for c in dash.counts)
     assert all(a[1:] != b[1:] for a, b in zip(dash.counts, dash.counts[1:], strict=False))
     acc = dash.network.rules_.accepted()
     n_gen = sum(r.scope == "general" for r in acc)
-    assert dash.counts[-1][1:] == (n_gen, len(acc) - n_gen)
-    assert f"rules: {n_gen} general, {len(acc) - n_gen} specific" in dash.status.value
+    n_type = sum(r.scope.startswith("type ") for r in acc)
+    n_mod = sum(r.scope.startswith("module ") for r in acc)
+    assert n_gen + n_type + n_mod == len(acc)
+    assert dash.counts[-1][1:] == (n_gen, n_type, n_mod)
+    assert f"rules: {n_gen} general, {n_type} type, {n_mod} module" in dash.status.value
+    assert "fault" not in dash.status.value  # a healthy run shows no fault
     assert "tick 300" in dash.status.value
     assert dash.image.value[:8] == b"\x89PNG\r\n\x1a\n"
     assert _png(dash.figure()) == dash.image.value  # drawing is deterministic too

@@ -18,8 +18,19 @@ per-module gaits of other module-1 cycles (a 2-tick gait at 0.149 BL/s when the 
 reported 0.122), hence step 3 starts from every cycle's best.
 
 On a tiny robot the result is checked against brute force over the whole class
-(`brute_force`). Results are cached per (simulator, spec, faults, search settings) as JSON
-under ``$XDG_CACHE_HOME/multiped-lite`` (or ``~/.cache/multiped-lite``).
+(`brute_force`).
+
+The 3D oracle (``"bullet"``) is searched in 3D by `multiped_lite.baselines.class_search`
+(the same stages, short screening evaluations, parallel over processes and resumable),
+with the lite oracle's best gaits as extra starts; its settings are `BULLET_SETTINGS`.
+
+Where a result comes from (`oracle`): a file shipped in ``multiped_lite/oracles/`` when
+its name (simulator, pattern, a digest of spec, settings and faults) matches the request
+and it carries the current `model_version` of the simulator; else the user cache
+``$XDG_CACHE_HOME/multiped-lite`` (or ``~/.cache/multiped-lite``), same format; else a
+search (with a progress bar), then cached. A file that is damaged, answers another
+request or was made by another model version is refused with a warning naming it and the
+reason, and the oracle is searched again.
 """
 
 from __future__ import annotations
@@ -35,6 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
+from multiped_lite.baselines.class_search import ascent as _ascent
+from multiped_lite.baselines.class_search import module1_cycles
 from multiped_lite.faults import FaultsLike, check_faults
 from multiped_lite.files import atomic_write
 from multiped_lite.logic.formats import parse_json
@@ -46,24 +59,39 @@ CANDIDATES = 10  # best gaits kept from the typed stage (they seed the 3D search
 MAX_BL_PER_S = 1000.0
 """No gait of the kit's robots comes near a thousand body lengths a second: a cached speed
 beyond it is not a result."""
-BULLET_METHOD = "lite candidates, refined in 3D"
+BULLET_METHOD = "searched in 3D, lite candidates as extra starts"
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "oracles"
+"""The oracles shipped with the package (same format as the cache files)."""
+
+MODEL_VERSIONS = {"lite": 1, "bullet": 1}
+"""The version of each simulator's model; bumped by a change of the model that changes the
+speed of some gait (a simulator module may define its own ``MODEL_VERSION``, which wins).
+An oracle made by another version is refused."""
+
+LITE_SETTINGS = dict(
+    max_period=4, exhaustive_limit=729, starts=2, refine_top=3, warmup=12, min_ticks=24, seed=0
+)
+BULLET_SETTINGS = dict(
+    max_period=3,  # module-1 cycles of up to 3 ticks (the lite starts may have 4)
+    exhaustive_limit=81,  # typed pairs of columns tried exhaustively up to 2-tick cycles
+    starts=2,  # random starts of the typed ascent of each 3-tick cycle
+    screen_warmup=6,  # the typed screening: 6 ticks of warm-up, >= 6 measured
+    screen_min_ticks=6,
+    screen_keep=2,  # each cycle's best 2 screened gaits measured at full length
+    refine_top=4,  # starts refined per module
+    warmup=12,
+    min_ticks=24,
+    seed=0,
+)
+"""The 3D search's settings: sized for a few minutes of a 6-module robot on 2 quiet cores."""
 
 
-def module1_cycles(n_levels: int, max_period: int) -> list[tuple[int, ...]]:
-    """Module 1's possible cycles of levels: no (level, previous level) pair repeats.
+def model_version(sim: str) -> int:
+    """The current version of simulator `sim`'s model (see `MODEL_VERSIONS`)."""
+    import importlib
 
-    One representative per rotation, shortest first.
-
-    >>> module1_cycles(2, 3)
-    [(0,), (1,), (0, 1), (0, 0, 1), (0, 1, 1)]
-    """
-    out: set[tuple[int, ...]] = set()
-    for p in range(1, max_period + 1):
-        for seq in itertools.product(range(n_levels), repeat=p):
-            pairs = {(seq[(t - 1) % p], seq[(t - 2) % p]) for t in range(p)}
-            if len(pairs) == p:
-                out.add(min(seq[i:] + seq[:i] for i in range(p)))
-    return sorted(out, key=lambda s: (len(s), s))
+    mod = importlib.import_module(f"multiped_lite.sim.{sim}")
+    return int(getattr(mod, "MODEL_VERSION", MODEL_VERSIONS[sim]))
 
 
 @dataclass
@@ -78,6 +106,8 @@ class OracleResult:
     evaluations: int
     settings: dict = field(default_factory=dict)
     candidates: list[dict] = field(default_factory=list)  # the best gaits of the typed stage
+    model_version: int | None = None  # of the simulator's model that found it
+    spec: dict | None = None  # the robot (`RobotSpec.to_dict`)
 
     def policy(self, n_levels: int) -> TablePolicy:
         return TablePolicy.from_gait(np.array(self.gait), n_levels)
@@ -110,25 +140,6 @@ def _typed_gait(spec: RobotSpec, m1: np.ndarray, s_col: np.ndarray, l_col: np.nd
     return g
 
 
-def _ascent(f, gait: np.ndarray, cells: list[list[tuple[int, int]]], k: int):
-    """Coordinate ascent: change one group of cells (same phase) to another level at a time."""
-    best = f(gait)
-    improved = True
-    while improved:
-        improved = False
-        for group in cells:
-            for level in range(k):
-                trial = gait.copy()
-                for t, j in group:
-                    trial[t, j] = level
-                if np.array_equal(trial, gait):
-                    continue
-                v = f(trial)
-                if v > best + 1e-12:
-                    best, gait, improved = v, trial, True
-    return best, gait
-
-
 def search(
     env,
     *,
@@ -140,9 +151,13 @@ def search(
     min_ticks: int = 24,
     seed: int = 0,
     extra_starts: list[np.ndarray] | None = None,
+    progress: bool = False,
 ) -> OracleResult:
     """Search the policy class on `env` (see the module docstring); `extra_starts`: more
-    gaits to refine per module (e.g. the healthy robot's best, adapted to a fault)."""
+    gaits to refine per module (e.g. the healthy robot's best, adapted to a fault);
+    `progress`: a progress bar (tqdm) over module-1 cycles and refined starts."""
+    from tqdm.auto import tqdm
+
     spec: RobotSpec = env.unwrapped.robot
     k, n = spec.n_levels, spec.n_modules
     f = _Evaluator(env, warmup, min_ticks)
@@ -152,7 +167,11 @@ def search(
     has_l = bool((types == "L").any())
     found: list[tuple[float, np.ndarray]] = []
     per_cycle: list[tuple[float, np.ndarray]] = []  # the best typed gait of each cycle
-    for cyc in module1_cycles(k, max_period):
+    cycles = module1_cycles(k, max_period)
+    desc = f"oracle search {env.unwrapped.sim_name} {spec.pattern[:24]}"
+    bar = tqdm(total=len(cycles), desc=desc, unit="step", disable=not progress, leave=False)
+    for cyc in cycles:
+        bar.update(1)
         first = len(found)
         p = len(cyc)
         # module 1 plays its next level: at phase t it is at cyc[t-1] and goes to cyc[t]
@@ -180,7 +199,9 @@ def search(
     begin = found[:refine_top] + per_cycle + [(f(g), g) for g in extra]
     # each distinct gait once (the best gaits are also their cycle's best)
     begin = list({(g.shape, g.tobytes()): (v, g) for v, g in begin}.values())
-    best_v, best_g = _refine(f, begin, len(begin))
+    bar.total += len(begin)
+    best_v, best_g = _refine(f, begin, len(begin), bar)
+    bar.close()
     settings = dict(
         max_period=max_period,
         exhaustive_limit=exhaustive_limit,
@@ -202,30 +223,19 @@ def search(
     )
 
 
-def _refine(f, found: list[tuple[float, np.ndarray]], top: int) -> tuple[float, np.ndarray]:
+def _refine(
+    f, found: list[tuple[float, np.ndarray]], top: int, bar=None
+) -> tuple[float, np.ndarray]:
     """Per-module coordinate ascent from the `top` best gaits; the best result."""
     best_v, best_g = max(found, key=lambda vg: vg[0])
     for _, g in found[:top]:
+        if bar is not None:
+            bar.update(1)
         cells = [[(t, j)] for j in range(1, g.shape[1]) for t in range(g.shape[0])]
         v2, g2 = _ascent(f, g, cells, f.spec.n_levels)
         if v2 > best_v:
             best_v, best_g = v2, g2
     return best_v, best_g
-
-
-def transfer(
-    env, candidates: list[dict], *, refine_top: int = 2, warmup: int = 12, min_ticks: int = 24
-) -> tuple[float, np.ndarray, int]:
-    """Re-evaluate another model's best gaits on `env`, then refine the best per module.
-
-    How the 3D oracle is found: a search of the whole class costs too many 3D evaluations,
-    so the lite model's best gaits seed it. Returns (bl_per_s, gait, evaluations).
-    """
-    f = _Evaluator(env, warmup, min_ticks)
-    found = [(f(np.array(c["gait"], dtype=np.int64)), np.array(c["gait"])) for c in candidates]
-    found.sort(key=lambda vg: -vg[0])
-    v, g = _refine(f, found, refine_top)
-    return float(v), g, len(f.cache)
 
 
 def brute_force(env, *, warmup: int = 12, min_ticks: int = 24) -> tuple[float, np.ndarray]:
@@ -245,10 +255,12 @@ def brute_force(env, *, warmup: int = 12, min_ticks: int = 24) -> tuple[float, n
     return float(best), best_t
 
 
-def _healthy_starts(spec: RobotSpec, faults: list[str], cache: bool, settings: dict) -> list:
+def _healthy_starts(
+    sim: str, spec: RobotSpec, faults: list[str], cache: bool, settings: dict, **kw
+) -> list:
     """The healthy robot's oracle gait as a start for a faulty robot's search, with the
     columns of reversed modules mirrored (what a per-module policy can do about them)."""
-    healthy = oracle("lite", spec, cache=cache, **settings)
+    healthy = oracle(sim, spec, cache=cache, **settings, **kw)
     g = np.array(healthy.gait, dtype=np.int64)
     mirrored = g.copy()
     for fault in check_faults(faults, spec):
@@ -263,14 +275,39 @@ def cache_dir() -> Path:
     return Path(root) / "multiped-lite"
 
 
-def _cache_path(sim: str, spec: RobotSpec, settings: dict, faults: list[str] | None = None) -> Path:
+def _cache_key(sim: str, spec: RobotSpec, settings: dict, faults: list[str] | None) -> dict:
     key = {"v": CACHE_VERSION, "sim": sim, "spec": spec.to_dict(), "settings": settings}
     if faults:  # a healthy robot keeps the key it always had
         key["faults"] = list(faults)
         key["healthy_starts"] = True  # the search also refines the healthy oracle's gait
-    key = json.dumps(key, sort_keys=True)
+    return key
+
+
+def _cache_path(sim: str, spec: RobotSpec, settings: dict, faults: list[str] | None = None) -> Path:
+    return cache_dir() / oracle_file_name(sim, spec, settings, faults)
+
+
+def oracle_file_name(
+    sim: str, spec: RobotSpec, settings: dict, faults: list[str] | None = None
+) -> str:
+    """The name of the file (cached or shipped) holding the oracle of this request."""
+    key = json.dumps(_cache_key(sim, spec, settings, faults), sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
-    return cache_dir() / f"oracle-{sim}-{spec.pattern[:24]}-{digest}.json"
+    return f"oracle-{sim}-{spec.pattern[:24]}-{digest}.json"
+
+
+def full_settings(sim: str, settings: dict) -> dict:
+    """`settings` with the defaults of `sim`'s search filled in (ValueError: an unknown one)."""
+    if sim not in MODEL_VERSIONS:
+        raise ValueError(f"unknown simulator {sim!r}: expected one of {sorted(MODEL_VERSIONS)}")
+    defaults = dict(BULLET_SETTINGS if sim == "bullet" else LITE_SETTINGS)
+    unknown = sorted(set(settings) - set(defaults))
+    if unknown:
+        raise ValueError(
+            f"unknown oracle setting(s) {unknown} for {sim!r}: known {sorted(defaults)}"
+        )
+    defaults.update(settings)
+    return defaults
 
 
 def oracle(
@@ -279,63 +316,106 @@ def oracle(
     *,
     cache: bool = True,
     faults: FaultsLike = None,
+    progress: bool = True,
+    n_jobs: int | None = None,
     **settings,
 ) -> OracleResult:
-    """The oracle for (simulator, spec, faults), from the cache when it has been found before.
+    """The oracle for (simulator, spec, faults): shipped, cached, or searched and cached.
 
-    On ``"lite"`` the search of the module docstring; on ``"bullet"`` the lite oracle's best
-    gaits re-evaluated in 3D and refined there per module (`transfer`). `faults`: those of
-    the robot (see `multiped_lite.faults`), e.g. ``["reverse:4"]``.
+    On ``"lite"`` the search of the module docstring; on ``"bullet"`` the search of
+    `multiped_lite.baselines.class_search` in 3D over `n_jobs` processes (None: one per
+    core; resumable), the lite oracle's best gaits among its starts. `faults`: those of the
+    robot (see `multiped_lite.faults`), e.g. ``["reverse:4"]``. `cache=False`: searched
+    afresh, nothing read or written. `progress`: a progress bar while searching.
     """
-    from multiped_lite.env import make_env
-
     spec = spec or RobotSpec()
     fault_strs = [str(f) for f in check_faults(faults, spec)]
-    defaults = dict(
-        max_period=4, exhaustive_limit=729, starts=2, refine_top=3, warmup=12, min_ticks=24, seed=0
-    )
-    unknown = sorted(set(settings) - set(defaults))
-    if unknown:
-        raise ValueError(f"unknown oracle setting(s) {unknown}")
-    defaults.update(settings)
-    path = _cache_path(sim, spec, defaults, fault_strs)
-    if cache and path.exists():
-        try:
-            return _cached(path, sim, spec, _stored_settings(sim, defaults, fault_strs))
-        except (OSError, ValueError, TypeError) as e:
-            warnings.warn(f"ignoring a broken oracle cache file {path}: {e}", stacklevel=2)
-    if sim == "bullet":
-        lite = oracle("lite", spec, cache=cache, faults=fault_strs, **settings)
-        env = make_env("bullet", spec=spec, faults=fault_strs)
-        try:
-            v, g, evals = transfer(
-                env,
-                lite.candidates + [{"gait": lite.gait}],
-                refine_top=min(2, defaults["refine_top"]),
-                warmup=defaults["warmup"],
-                min_ticks=defaults["min_ticks"],
-            )
-        finally:
-            env.close()
-        result = OracleResult(
-            "bullet", spec.pattern, v, g.tolist(), int(g.shape[0]), evals, {**defaults}
-        )
-    else:
-        env = make_env(sim, spec=spec, faults=fault_strs)
-        try:
-            extra = _healthy_starts(spec, fault_strs, cache, settings) if fault_strs else None
-            result = search(env, **defaults, extra_starts=extra)
-        finally:
-            env.close()
-    result.settings = _stored_settings(sim, result.settings, fault_strs)
+    full = full_settings(sim, settings)
+    name = oracle_file_name(sim, spec, full, fault_strs)
+    want = _stored_settings(sim, full, fault_strs)
     if cache:
-        text = json.dumps(result.to_dict(), indent=1, allow_nan=False)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with contextlib.suppress(OSError):  # the temporary of versions before atomic_write
-            path.with_suffix(".tmp").unlink()
-        with atomic_write(path, "w") as f:
-            f.write(text)
+        for place, path in (("shipped", SHIPPED_DIR / name), ("cached", cache_dir() / name)):
+            if path.exists():
+                try:
+                    return _cached(path, sim, spec, want)
+                except (OSError, ValueError, TypeError) as e:
+                    warnings.warn(
+                        f"refusing the {place} oracle file {path}: {e}; searching again",
+                        stacklevel=2,
+                    )
+    if sim == "bullet":
+        result = _search_bullet(spec, fault_strs, full, settings, cache, progress, n_jobs)
+    else:
+        result = _search_lite(spec, fault_strs, full, settings, cache, progress)
+    result.settings = want
+    result.model_version = model_version(sim)
+    result.spec = spec.to_dict()
+    if cache:
+        write_result(cache_dir() / name, result)
     return result
+
+
+def write_result(path: Path, result: OracleResult) -> None:
+    """Write `result` as an oracle file (whole or not at all)."""
+    text = json.dumps(result.to_dict(), indent=1, allow_nan=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with contextlib.suppress(OSError):  # the temporary of versions before atomic_write
+        path.with_suffix(".tmp").unlink()
+    with atomic_write(path, "w") as f:
+        f.write(text)
+
+
+def _search_lite(spec, faults, full, given, cache, progress) -> OracleResult:
+    from multiped_lite.env import make_env
+
+    env = make_env("lite", spec=spec, faults=faults)
+    try:
+        kw = {"progress": progress} if progress else {}
+        extra = _healthy_starts("lite", spec, faults, cache, given, **kw) if faults else None
+        return search(env, **full, extra_starts=extra, **kw)
+    finally:
+        env.close()
+
+
+def _search_bullet(spec, faults, full, given, cache, progress, n_jobs) -> OracleResult:
+    """The 3D search (`class_search.search_class`), journalled in the cache folder."""
+    from multiped_lite.baselines import class_search as cs
+
+    # the lite starts: the lite oracle of the settings given that are not the 3D defaults
+    lite_given = {k: v for k, v in full.items() if k in LITE_SETTINGS and v != BULLET_SETTINGS[k]}
+    lite = oracle("lite", spec, cache=cache, faults=faults, progress=progress, **lite_given)
+    extra = [np.array(c["gait"]) for c in lite.candidates] + [np.array(lite.gait)]
+    if faults:
+        kw = dict(progress=progress, n_jobs=n_jobs)
+        extra += _healthy_starts("bullet", spec, faults, cache, given, **kw)
+    journal = journal_path("bullet", spec, faults) if cache else None
+    if journal is not None:
+        cs.open_journal(journal, _journal_header("bullet", spec, faults))
+    problem = cs.Problem("bullet", spec, tuple(faults), None if journal is None else str(journal))
+    found = cs.search_class(problem, full, extra_starts=extra, n_jobs=n_jobs, progress=progress)
+    return OracleResult(
+        sim="bullet",
+        pattern=spec.pattern,
+        bl_per_s=found.bl_per_s,
+        gait=found.gait.tolist(),
+        period=int(found.gait.shape[0]),
+        evaluations=found.evaluations,
+        settings=dict(full),
+        candidates=[{"bl_per_s": float(v), "gait": g} for v, g in found.typed[:CANDIDATES]],
+    )
+
+
+def _journal_header(sim: str, spec: RobotSpec, faults: list[str]) -> dict:
+    """What an evaluation's speed depends on: the robot on its model (not the settings)."""
+    return {"sim": sim, "model": model_version(sim), "spec": spec.to_dict(), "faults": faults}
+
+
+def journal_path(sim: str, spec: RobotSpec, faults: list[str]) -> Path:
+    """The journal of every evaluation of this robot's searches (kept: a search with other
+    settings, or one that was stopped, reads it first)."""
+    key = json.dumps(_journal_header(sim, spec, faults), sort_keys=True)
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+    return cache_dir() / f"journal-{sim}-{spec.pattern[:24]}-{digest}.jsonl"
 
 
 def _stored_settings(sim: str, settings: dict, faults: list[str]) -> dict:
@@ -346,6 +426,13 @@ def _stored_settings(sim: str, settings: dict, faults: list[str]) -> dict:
     if faults:
         out["faults"] = list(faults)
     return out
+
+
+def _max_rows(sim: str, settings: dict) -> int:
+    """The longest gait a search with `settings` can return (3D: also the lite starts')."""
+    if sim == "bullet":
+        return max(settings["max_period"], LITE_SETTINGS["max_period"])
+    return settings["max_period"]
 
 
 def _cached(path: Path, sim: str, spec: RobotSpec, settings: dict) -> OracleResult:
@@ -362,9 +449,20 @@ def _cached(path: Path, sim: str, spec: RobotSpec, settings: dict) -> OracleResu
     want = json.loads(json.dumps(settings))  # as stored
     if res.settings != want:
         raise ValueError(f"settings={res.settings!r}, but the request is for {want!r}")
+    version = model_version(sim)
+    if res.model_version is None:
+        raise ValueError(f"no model_version: written before oracle files named the {sim} model")
+    if isinstance(res.model_version, bool) or res.model_version != version:
+        raise ValueError(
+            f"model_version={res.model_version!r}: made by another version of the {sim} "
+            f"model than the current one ({version})"
+        )
+    if res.spec != json.loads(json.dumps(spec.to_dict())):
+        raise ValueError(f"spec={str(res.spec)[:80]}, but the request is for another robot")
     lowest = 0.0 if sim == "lite" else -MAX_BL_PER_S  # lite: standing still is exactly 0
     _check_speed(res.bl_per_s, "bl_per_s", lowest)
-    period = _check_gait(res.gait, "gait", spec, settings["max_period"])
+    rows = _max_rows(sim, settings)
+    period = _check_gait(res.gait, "gait", spec, rows)
     if isinstance(res.period, bool) or res.period != period:
         raise ValueError(f"period={res.period!r}, but the gait has {period} rows")
     if isinstance(res.evaluations, bool) or not isinstance(res.evaluations, int):
@@ -377,7 +475,7 @@ def _cached(path: Path, sim: str, spec: RobotSpec, settings: dict) -> OracleResu
         if not isinstance(c, dict) or set(c) != {"bl_per_s", "gait"}:
             raise ValueError(f"candidates[{k}]={c!r} must be {{'bl_per_s': ..., 'gait': ...}}")
         _check_speed(c["bl_per_s"], f"candidates[{k}].bl_per_s", -MAX_BL_PER_S)
-        _check_gait(c["gait"], f"candidates[{k}].gait", spec, settings["max_period"])
+        _check_gait(c["gait"], f"candidates[{k}].gait", spec, rows)
     return res
 
 

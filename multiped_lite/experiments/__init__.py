@@ -1,9 +1,11 @@
 """The kit's experiments, all run from one configuration (:class:`multiped_lite.config.Experiment`):
 
-* :func:`reproduce` — the paper's experiment on one robot (`reproduction`);
-* :func:`adapt` — a fault during the run, recovery and the rules after it; `run_method`, the
-  same protocol for the baselines (`adaptation`);
-* :func:`run_benchmark` — methods × seeds × robots under one tick budget (`benchmark`).
+* :func:`reproduce` ``(experiment)`` — the paper's experiment on one robot (`reproduction`);
+* :func:`adapt` ``(experiment)`` — a fault during the run (the experiment's fault schedule),
+  recovery and the rules after it; `run_method`, the same protocol for the baselines
+  (`adaptation`); both return a :class:`RunResult` (summary, network, training run);
+* :func:`run_benchmark` ``(plan)`` — methods × seeds × robots under one tick budget, a
+  :class:`BenchmarkPlan` (`plan`, `benchmark`).
 
 They share :func:`build` (the env and the learner of an experiment; nothing else makes
 them), :func:`train_run`, one summary type (:class:`Summary`, saved with its ``"config"``),
@@ -19,16 +21,18 @@ one artefact writer (`artefacts.Artefacts`) and one way to fan runs out
 from .adaptation import adapt, run_method
 from .artefacts import Artefacts
 from .benchmark import run_benchmark, run_one
-from .core import Summary, build, configure, train_run
+from .core import RunResult, Summary, build, train_run
 from .fanout import executor
+from .plan import BenchmarkPlan
 from .reproduction import reproduce
 
 __all__ = [
     "Artefacts",
+    "BenchmarkPlan",
+    "RunResult",
     "Summary",
     "adapt",
     "build",
-    "configure",
     "executor",
     "reproduce",
     "run_benchmark",

@@ -3,8 +3,11 @@
 `adapt` trains logic neurons online on a healthy robot; after tick `at` a fault (e.g.
 ``"reverse:4"``, module 4's motor reversed; see `multiped_lite.faults`) switches on in
 the training robot and in the greedy-evaluation robot, and training simply continues. The
-run is an :class:`~multiped_lite.config.Experiment` whose fault schedule is
-``((at, (fault, ...)),)``. Besides the common summary (`core.Summary`) it measures:
+run is an :class:`~multiped_lite.config.Experiment` whose fault schedule is one entry,
+e.g. ``adapt(KIT.replace(ticks=3000, faults={1500: ["reverse:4"]}))`` (:data:`DEFAULT`); it
+returns a `core.RunResult`: the summary as a dict, with the trained ``.network``, the
+training ``.run`` and the ``.experiment``. Besides the common summary (`core.Summary`) the
+summary measures:
 
 * ``fraction_before`` — greedy speed at the fault / the healthy robot's oracle;
 * ``fraction_just_after`` — the first greedy speed after the fault / the faulty oracle;
@@ -35,16 +38,17 @@ import re
 import time
 from pathlib import Path
 
-from multiped_lite.config import Experiment
-from multiped_lite.faults import FaultsLike, check_faults
+from multiped_lite.config import KIT, Experiment
+from multiped_lite.faults import check_faults
 from multiped_lite.limits import check_choice, check_int, check_ticks
 from multiped_lite.train import ticks_to
 
 from .artefacts import Artefacts
-from .core import Summary, configure, env_of, train_run
+from .core import RunResult, Summary, check_experiment, env_of, train_run
 
 __all__ = [
     "ARTEFACTS",
+    "DEFAULT",
     "METHODS",
     "THRESHOLD",
     "adapt",
@@ -63,7 +67,9 @@ METHODS = ("spi", "q-independent", "q-joint", "evolution", "evolution-restart")
 ARTEFACTS = ("summary.json", "rules.md", "rules.json", "adaptation.png")
 """The files `adapt` writes to its `out` folder."""
 DEFAULT_FAULT, DEFAULT_AT, DEFAULT_TICKS = "reverse:4", 1500, 3000
-"""`adapt`'s fault, its tick and the run's length when neither they nor a config are given."""
+"""The default adaptation run's fault, its tick and the run's length (also the CLI's)."""
+DEFAULT = KIT.replace(ticks=DEFAULT_TICKS, faults={DEFAULT_AT: [DEFAULT_FAULT]})
+"""`adapt`'s default run: the kit, module 4's motor reversed after tick 1500 of 3000."""
 
 _NEURON = re.compile(r"(?:\(|, )i=(\d+)(?=, | →)")
 _TYPE = re.compile(r"type\(i\)=(\w+)")
@@ -191,10 +197,6 @@ def fault_of(experiment: Experiment) -> tuple[int, list[str]]:
     return at, list(faults)
 
 
-def _finite(v) -> bool:
-    return not isinstance(v, bool) and isinstance(v, numbers.Real) and math.isfinite(v)
-
-
 def _oracles(sim, spec, faults, healthy, faulty, settings):
     from multiped_lite.baselines.oracle import oracle
 
@@ -203,39 +205,6 @@ def _oracles(sim, spec, faults, healthy, faulty, settings):
     if faulty is None:
         faulty = oracle(sim, spec, faults=faults, **settings).bl_per_s
     return float(healthy), float(faulty)
-
-
-def _schedule(old, fault, at, ticks: int, spec) -> tuple:
-    """The schedule of an adaptation run: `old` (a config's) unless `fault` or `at` is
-    given; what is not given comes from `old`'s first fault, else the defaults."""
-    if fault is None and at is None and old:
-        return old
-    first = next(((t, list(fs)) for t, fs in old if fs), (DEFAULT_AT, DEFAULT_FAULT))
-    at = first[0] if at is None else at
-    fault = first[1] if fault is None else fault
-    faults = [str(f) for f in check_faults(fault, spec)]
-    if not faults:
-        raise ValueError(f"fault={fault!r}: adapt needs at least one fault, e.g. 'reverse:4'")
-    check_timing(at, ticks, spec.n_modules)
-    return ((at, tuple(faults)),)
-
-
-def _experiment(config, variant, fault, at, net_overrides, **fields) -> Experiment:
-    """`config` (else the `variant` preset) with `fields`, the fault after `at` and the
-    learner's `net_overrides`."""
-    from multiped_lite.robot import RobotSpec
-
-    if net_overrides is not None and not isinstance(net_overrides, dict):
-        raise TypeError(f"net_overrides={net_overrides!r} must be a dict or None")
-    base = configure(config, variant)
-    if fields["ticks"] is None and config is None:
-        fields["ticks"] = DEFAULT_TICKS
-    given = {k: getattr(base, k) if v is None else v for k, v in fields.items()}
-    spec = RobotSpec(pattern=given["pattern"])
-    ticks = check_ticks(given["ticks"], spec.n_modules)
-    schedule = _schedule(base.faults, fault, at, ticks, spec)
-    exp = configure(base, faults=schedule, **fields)
-    return exp.replace(learner=net_overrides) if net_overrides else exp
 
 
 def _check_options(healthy, faulty, oracle_settings, checkpoint_path, checkpoint_every) -> None:
@@ -254,40 +223,28 @@ def _check_options(healthy, faulty, oracle_settings, checkpoint_path, checkpoint
 
 
 def adapt(
-    sim: str | None = None,
-    pattern: str | None = None,
-    fault: FaultsLike | None = None,
-    at: int | None = None,
-    ticks: int | None = None,
-    seed: int | None = None,
+    config: Experiment = DEFAULT,
     *,
-    variant: str | None = None,
-    config: Experiment | None = None,
     out: str | Path | None = "out/adapt",
-    eval_every: int | None = None,
     healthy_bl_per_s: float | None = None,
     faulty_bl_per_s: float | None = None,
     progress: bool | None = None,
     checkpoint_path=None,
     checkpoint_every: int | None = None,
     oracle_settings: dict | None = None,
-    net_overrides: dict | None = None,
-) -> dict:
-    """Learn on a healthy robot, break it after tick `at`, keep learning to `ticks`.
+) -> RunResult:
+    """Learn on a healthy robot, break it after tick `at`, keep learning to the end.
 
-    The run is `config` (else the `variant` preset, ``"kit"``; then `fault` ``"reverse:4"``
-    after tick `at` 1500 of `ticks` 3000) with the arguments given (not None) replaced;
-    `net_overrides`: learner options changed (``{"separate_on": "never"}``). The oracle
-    speeds (healthy and faulty robot) come from `multiped_lite.baselines.oracle` (cached)
-    unless given as `healthy_bl_per_s` / `faulty_bl_per_s`. Writes ``summary.json``,
-    ``adaptation.png`` and the rules to `out` unless it is None.
+    `config` is the run (default :data:`DEFAULT`: the kit, ``reverse:4`` after tick 1500
+    of 3000); its fault schedule is one entry ``{at: [fault, ...]}``. The oracle speeds
+    (healthy and faulty robot) come from `multiped_lite.baselines.oracle` (cached) unless
+    given as `healthy_bl_per_s` / `faulty_bl_per_s`. Writes ``summary.json``,
+    ``adaptation.png`` and the rules to `out` unless it is None. Returns a `RunResult`:
+    the summary (read it as a dict), the trained network, the `TrainResult` and `config`.
     """
     from multiped_lite import plots
 
-    exp = _experiment(
-        config, variant, fault, at, net_overrides,
-        sim=sim, pattern=pattern, ticks=ticks, seed=seed, eval_every=eval_every,
-    )  # fmt: skip
+    exp = check_experiment(config)
     at, faults = fault_of(exp)
     check_int(exp.eval_every, "eval_every", 1)
     _check_options(
@@ -307,7 +264,7 @@ def adapt(
     files.rules(net.rules_)
     if files:
         files.figure("adaptation.png", plots.adaptation_curve(summary))
-    return summary
+    return RunResult(summary, net, res, exp)
 
 
 def _fault_modules(experiment: Experiment, faults) -> list[int]:

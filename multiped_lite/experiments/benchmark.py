@@ -4,10 +4,14 @@ Every simulated control tick a learner uses counts: the online learners (SPI, Q-
 hill climbing, random) use one per training tick; the evolution strategy uses every tick of
 every evaluation of every population member. The greedy speed of each learner is measured
 on a separate copy of the robot every `eval_every` ticks (measuring is free for all of
-them). Each run is one :class:`~multiped_lite.config.Experiment` (`experiment_for`), seeded
-and independent of the others and of where and in which order it runs (local processes or
-a Dask cluster: `multiped_lite.experiments.fanout`); each row of the result is its summary
-(`core.Summary`) with its method.
+them). The runs are a :class:`~multiped_lite.experiments.plan.BenchmarkPlan`, checked when
+it is made; each is one :class:`~multiped_lite.config.Experiment` (`BenchmarkPlan.jobs`),
+seeded and independent of the others and of where and in which order it runs (local
+processes or a Dask cluster: `multiped_lite.experiments.fanout`); each row of the result is
+its summary (`core.Summary`) with its method::
+
+    plan = BenchmarkPlan(methods=("spi", "q-independent"), seeds=3, ticks=600)
+    result = run_benchmark(plan, workers=2, out="out/benchmark")
 """
 
 from __future__ import annotations
@@ -17,65 +21,29 @@ from pathlib import Path
 
 import numpy as np
 
-from multiped_lite.config import KIT, PAPER, EnvConfig, Experiment
-from multiped_lite.limits import MAX_SEED, check_int, check_ticks
+from multiped_lite.config import Experiment
+from multiped_lite.limits import check_int
 
 from .artefacts import Artefacts
 from .core import Summary, env_of, train_run
 from .fanout import executor
+from .plan import METHODS, SPI_PRESETS, BenchmarkPlan, experiment_for
 
 __all__ = [
     "ARTEFACTS",
     "METHODS",
+    "BenchmarkPlan",
     "best_so_far",
     "experiment_for",
     "markdown_table",
-    "plan_jobs",
     "previous_result",
     "run_benchmark",
     "run_one",
     "summarize",
 ]
 
-METHODS = (
-    "spi",
-    "spi-paper",
-    "q-independent",
-    "q-joint",
-    "evolution",
-    "hillclimb",
-    "random",
-    "walk",
-)
-
 ARTEFACTS = ("benchmark.json", "benchmark.md", "benchmark.png")
 """The files `run_benchmark` writes to its `out` folder."""
-
-SPI_PRESETS = {"spi": KIT, "spi-paper": PAPER}
-"""The experiment each SPI method starts from; every other method (a baseline) uses the
-env's defaults (the paper's reward) and ignores the learner part."""
-
-
-def experiment_for(method: str, **fields) -> Experiment:
-    """The experiment of one run of `method` (its preset, or the baselines' env) with
-    `fields` (sim, pattern, ticks, seed, eval_every, faults...) set."""
-    base = SPI_PRESETS.get(method) or Experiment(variant=method, env=EnvConfig())
-    return base.replace(**fields)
-
-
-def _names(values, name: str, known: tuple[str, ...] | None = None) -> list[str]:
-    """`values` as a non-empty list of distinct names (of `known` if given), or an error."""
-    if isinstance(values, str) or not isinstance(values, list | tuple):
-        raise TypeError(f"{name}={values!r} must be a list or tuple of names")
-    if not values:
-        raise ValueError(f"{name}={values!r} is empty: give at least one")
-    for v in values:
-        if known is not None and (not isinstance(v, str) or v not in known):
-            raise ValueError(f"{name}: unknown name {v!r}, use one of {', '.join(known)}")
-    twice = sorted({str(v) for v in values if values.count(v) > 1})
-    if twice:
-        raise ValueError(f"{name}={list(values)!r} names {', '.join(twice)} more than once")
-    return list(values)
 
 
 def best_so_far(points: list[tuple[int, float]], ticks: list[int]) -> list[tuple[int, float]]:
@@ -159,100 +127,71 @@ def run_one(method: str, experiment: Experiment, oracle_bl_per_s: float | None =
     return {"method": method, **row.to_dict()}
 
 
-def plan_jobs(sims, methods, patterns, seeds, ticks, baseline_factor, eval_every=50):
-    """The runs ``(method, experiment)`` of a benchmark and the skipped ones (q-joint on
-    robots with too many joint actions); a ValueError if nothing is left to run."""
-    jobs, skipped = [], []
-    for sim in sims:
-        for method in methods:
-            spi = method in SPI_PRESETS
-            budget = ticks if spi else ticks * baseline_factor
-            # the baselines' longer curves are measured 4x less densely (relative to budget)
-            every = max(eval_every if spi else eval_every * baseline_factor // 4, 1)
-            for p in patterns:
-                if method == "q-joint" and 3 ** len(p) > 4096:
-                    skipped.append(f"q-joint on {p}: 3^{len(p)} joint actions is too many")
-                    continue
-                for seed in range(seeds):
-                    fields = dict(sim=sim, pattern=p, seed=seed, ticks=budget, eval_every=every)
-                    jobs.append((method, experiment_for(method, **fields)))
-    if not jobs:
-        raise ValueError(f"nothing to run: {'; '.join(skipped)}")
-    return jobs, skipped
-
-
-def _checked(sims, methods, patterns, seeds, ticks, baseline_factor, eval_every) -> tuple:
-    """The arguments of `run_benchmark`, checked."""
-    from multiped_lite.env import SIMULATORS
-    from multiped_lite.robot import RobotSpec
-
-    sims = _names(sims, "sims", SIMULATORS)
-    methods = _names(methods, "methods", METHODS)
-    patterns = _names(patterns, "patterns")
-    longest = max(RobotSpec(pattern=p).n_modules for p in patterns)
-    seeds = check_int(seeds, "seeds", 1, MAX_SEED + 1)
-    baseline_factor = check_int(baseline_factor, "baseline_factor", 1)
-    ticks = check_ticks(ticks, longest)
-    if any(m not in SPI_PRESETS for m in methods):
-        check_ticks(ticks * baseline_factor, longest, "ticks x baseline_factor")
-    eval_every = check_int(eval_every, "eval_every", 1)
-    return sims, methods, patterns, seeds, ticks, baseline_factor, eval_every
-
-
 def run_benchmark(
-    sims=("lite",),
-    methods=METHODS,
-    patterns=("SLSLSL",),
-    seeds: int = 10,
-    ticks: int = 1500,
-    baseline_factor: int = 20,
-    eval_every: int = 50,
+    plan: BenchmarkPlan | None = None,
+    *,
     workers: int | None = None,
     out: str | Path | None = None,
     merge: bool = False,
     cluster: str | None = None,
 ) -> dict:
-    """Run every (sim, method, pattern, seed); summarize medians and spreads per method.
+    """Run every (sim, method, pattern, seed) of `plan` (default: `BenchmarkPlan()`);
+    summarize medians and spreads per method.
 
     The runs go to `workers` local processes (default: one per CPU; 1: in this process)
     or to the Dask scheduler at `cluster` (`fanout.executor`). `merge`: add these runs to
     the ``benchmark.json`` already in `out` (same ticks and baseline factor), replacing
     the runs of the same (method, sim, pattern, seed).
     """
-    from multiped_lite.baselines.oracle import oracle
-    from multiped_lite.robot import RobotSpec
-
-    args = _checked(sims, methods, patterns, seeds, ticks, baseline_factor, eval_every)
-    sims, methods, patterns, seeds, ticks, baseline_factor, eval_every = args
+    plan = BenchmarkPlan() if plan is None else plan
+    if not isinstance(plan, BenchmarkPlan):
+        raise TypeError(f"plan={plan!r} must be a BenchmarkPlan")
     check_int(workers, "workers", 1, none_ok=True)
-    jobs, skipped = plan_jobs(sims, methods, patterns, seeds, ticks, baseline_factor, eval_every)
+    jobs = plan.jobs()
     files = Artefacts(out, ARTEFACTS)
-    old = previous_result(files.folder, ticks, baseline_factor) if merge and files else None
+    old = (
+        previous_result(files.folder, plan.ticks, plan.baseline_factor) if merge and files else None
+    )
     with executor(workers, cluster, len(jobs)) as ex:
-        oracles = {(s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in sims for p in patterns}
+        oracles = _oracles(plan)
         refs = [oracles[(e.sim, e.pattern)] for _, e in jobs]
         rows = list(ex.map(run_one, *zip(*jobs, strict=True), refs))
     result = {
-        "sims": list(sims),
-        "methods": list(methods),
-        "patterns": list(patterns),
-        "seeds": seeds,
-        "ticks": ticks,
-        "baseline_factor": baseline_factor,
+        "sims": list(plan.sims),
+        "methods": list(plan.methods),
+        "patterns": list(plan.patterns),
+        "seeds": plan.seeds,
+        "ticks": plan.ticks,
+        "baseline_factor": plan.baseline_factor,
         "oracles": {f"{s}/{p}": v for (s, p), v in oracles.items()},
-        "skipped": sorted(set(skipped)),
+        "skipped": sorted(set(plan.skipped)),
         "runs": rows,
     }
     if old is not None:
         result = _merged(old, result)
-    result["summary"] = summarize(result["runs"], spi_ticks=ticks)
+    result["summary"] = summarize(result["runs"], spi_ticks=plan.ticks)
+    _write(files, result)
+    return result
+
+
+def _oracles(plan: BenchmarkPlan) -> dict[tuple[str, str], float]:
+    """The oracle speed of every (sim, pattern) of `plan` (searched here, cached)."""
+    from multiped_lite.baselines.oracle import oracle
+    from multiped_lite.robot import RobotSpec
+
+    return {
+        (s, p): oracle(s, RobotSpec(pattern=p)).bl_per_s for s in plan.sims for p in plan.patterns
+    }
+
+
+def _write(files: Artefacts, result: dict) -> None:
+    """benchmark.json, benchmark.md and benchmark.png (nothing without a folder)."""
     if files:
         from multiped_lite import plots
 
         files.json("benchmark.json", result)
         files.text("benchmark.md", markdown_table(result["summary"]))
         files.figure("benchmark.png", plots.benchmark_curves(result))
-    return result
 
 
 def _key(run: dict) -> tuple:

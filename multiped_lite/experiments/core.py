@@ -1,6 +1,7 @@
 """What every run shares: the env and the learner of an :class:`~multiped_lite.config.Experiment`
 (:func:`build`, the only place that makes them), one training run (:func:`train_run`) and
-the common part of every summary (:class:`Summary`).
+the common part of every summary (:class:`Summary`); `reproduce` and `adapt` return it
+with their network and run (:class:`RunResult`).
 
 >>> from multiped_lite.config import KIT
 >>> env, net = build(KIT.replace(pattern="SL"))
@@ -14,25 +15,32 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from multiped_lite.config import Experiment, preset
+from multiped_lite.config import Experiment
+from multiped_lite.controller import RuleLearner
 
-__all__ = ["Summary", "TIMINGS", "build", "configure", "env_of", "rule_counts", "train_run"]
+__all__ = [
+    "RunResult",
+    "Summary",
+    "TIMINGS",
+    "build",
+    "check_experiment",
+    "env_of",
+    "rule_counts",
+    "train_run",
+]
 
 TIMINGS = ("controller_ms_per_tick", "sim_ms_per_tick", "wall_s")
 """The fields of a summary that are timings (they differ from run to run; nothing else may)."""
 
 
-def configure(config: Experiment | None = None, variant: str | None = None, **fields) -> Experiment:
-    """The experiment of a runner's arguments: `config` (else the `variant` preset, "kit" by
-    default) with every field given as not None replaced."""
-    if config is not None and variant is not None:
-        raise TypeError(f"give variant={variant!r} or config, not both (a config names its own)")
-    if config is None:
-        config = preset("kit" if variant is None else variant)
-    elif not isinstance(config, Experiment):
-        raise TypeError(f"config={config!r} must be a multiped_lite.config.Experiment")
-    changes = {k: v for k, v in fields.items() if v is not None}
-    return config.replace(**changes) if changes else config
+def check_experiment(config) -> Experiment:
+    """`config` if it is an :class:`~multiped_lite.config.Experiment`, else a TypeError."""
+    if not isinstance(config, Experiment):
+        raise TypeError(
+            f"config={config!r} must be a multiped_lite.config.Experiment (e.g. "
+            "KIT.replace(seed=1), or read_config(path))"
+        )
+    return config
 
 
 def final_faults(experiment: Experiment) -> list[str]:
@@ -164,7 +172,7 @@ class Summary:
         if oracle is not None and oracle > 0:
             out.fraction_of_oracle = None if final is None else final / oracle
             out.ticks_to_85pct = ticks_to(curve, 0.85 * oracle)
-        if getattr(controller, "rules_", None) is not None:
+        if isinstance(controller, RuleLearner):
             counts = rule_counts(controller.rules_)
             out.rules_general = counts["general"]
             out.rules_specific = {"type": counts["type"], "module": counts["module"]}
@@ -187,3 +195,24 @@ def _run_fields(e: Experiment) -> dict:
         "ticks": e.ticks,
         "variant": e.variant,
     }
+
+
+class RunResult(dict):
+    """What `reproduce` and `adapt` return: the run's summary as a dict (as written to
+    ``summary.json``: ``result["fraction_after"]``, ``json.dumps(result)``) that also
+    holds the trained :attr:`network`, the training :attr:`run` and the :attr:`experiment`
+    it ran, e.g. to open the rule inspector or the gait player on the robot of the run."""
+
+    def __init__(self, summary: dict, network: Any, run: Any, experiment: Experiment):
+        super().__init__(summary)
+        self.network = network
+        """The trained `LogicNetwork` (its rules, rule history, modules kept apart)."""
+        self.run = run
+        """The `TrainResult` of the training run (history, greedy curve, cycles, faults)."""
+        self.experiment = experiment
+        """The configuration that ran (``result["config"]`` is its ``to_dict()``)."""
+
+    @property
+    def summary(self) -> dict:
+        """The summary alone, a plain dict."""
+        return dict(self)

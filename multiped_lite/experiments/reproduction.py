@@ -1,11 +1,17 @@
 """The paper's experiment, end to end: `reproduce` trains logic neurons online on one robot
 and writes the summary, learning curve, gait diagram, filmstrip, animation and rule table.
 
-What it runs is an :class:`~multiped_lite.config.Experiment`: the preset of `variant` (``"kit"``:
-the deviations from the paper that make it learn; ``"paper"``: the literal reading, kept for
-comparison; see `multiped_lite.config`) with the arguments given, or `config`. The summary
-saves it (``"config"``): ``reproduce(config=read_config("out/reproduce/summary.json"))``
-runs the same run again.
+What it runs is one :class:`~multiped_lite.config.Experiment` (a preset, ``KIT``: the
+deviations from the paper that make it learn, or ``PAPER``: the literal reading, kept for
+comparison, with fields changed by ``.replace``; see `multiped_lite.config`). The summary
+saves it (``"config"``): ``reproduce(read_config("out/reproduce/summary.json"))`` runs the
+same run again.
+
+>>> from multiped_lite.config import PAPER
+>>> run = PAPER.replace(pattern="SL", ticks=40)
+>>> r = reproduce(run, out=None, oracle_settings={"max_period": 2})
+>>> r["variant"], r["ticks"], r.run.ticks, r.network.pattern
+('paper', 40, 40, 'SL')
 """
 
 from __future__ import annotations
@@ -16,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from multiped_lite.config import Experiment
+from multiped_lite.config import KIT, Experiment
 
 from .artefacts import Artefacts
-from .core import Summary, configure, env_of, final_faults, train_run
+from .core import RunResult, Summary, check_experiment, env_of, final_faults, train_run
 
 __all__ = ["ARTEFACTS", "reproduce"]
 
@@ -39,32 +45,25 @@ _NARROW = re.compile(r"(^|[\s(,])i=\d|type\(i\)")  # a neuron or type predicate
 
 
 def reproduce(
-    sim: str | None = None,
-    pattern: str | None = None,
-    ticks: int | None = None,
-    seed: int | None = None,
+    config: Experiment = KIT,
     *,
-    variant: str | None = None,
-    config: Experiment | None = None,
     out: str | Path | None = "out/reproduce",
-    eval_every: int | None = None,
     animate: bool = True,
     progress: bool | None = None,
     oracle_settings: dict | None = None,
-) -> dict:
-    """Train on one robot, measure against the oracle, write the artefacts to `out`
-    (`ARTEFACTS`; without `animate`, a ``walk.gif`` of an earlier run there is removed).
+) -> RunResult:
+    """Train the run `config` (default :data:`~multiped_lite.config.KIT`: lite, SLSLSL,
+    1500 ticks, seed 0, greedy checks every 50 ticks), measure it against the oracle and
+    write the artefacts to `out` (`ARTEFACTS`; without `animate`, a ``walk.gif`` of an
+    earlier run there is removed; ``out=None``: no files).
 
-    The run is `config` (else the `variant` preset, ``"kit"`` by default: lite, SLSLSL,
-    1500 ticks, seed 0, greedy checks every 50 ticks) with the arguments given (not None)
-    replaced. `oracle_settings`: of `multiped_lite.baselines.oracle.oracle`.
+    Returns a `RunResult`: the summary (read it as a dict), the network, the `TrainResult`
+    and the experiment. `oracle_settings`: of `multiped_lite.baselines.oracle.oracle`.
     """
     from multiped_lite.baselines.oracle import oracle
     from multiped_lite.policy import evaluate
 
-    exp = configure(
-        config, variant, sim=sim, pattern=pattern, ticks=ticks, seed=seed, eval_every=eval_every
-    )
+    exp = check_experiment(config)
     files = Artefacts(out, ARTEFACTS)
     if files and animate:
         from multiped_lite.animation import check_gif_path
@@ -86,7 +85,7 @@ def reproduce(
         _write(files, exp, summary, res, net, max(1, final.period), animate)
     summary["wall_s"] = time.perf_counter() - t0
     files.json("summary.json", summary)
-    return summary
+    return RunResult(summary, net, res, exp)
 
 
 def _write(files: Artefacts, exp: Experiment, summary: dict, res, net, period, animate) -> None:

@@ -22,6 +22,7 @@ import numpy as np
 
 from multiped_lite.limits import check_choice, check_int
 
+from .options import EVIDENCE
 from .predicates import NeuronPredicate, OutputPredicate, Predicate, Vocabulary
 from .significance import TESTS
 
@@ -37,9 +38,6 @@ __all__ = [
     "mid_ranks",
     "test_values",
 ]
-
-EVIDENCE = ("cycle", "record")
-"""Units of evidence: a step cycle (its records share one reward) or every record."""
 
 
 def check_options(test: str, evidence: str) -> None:

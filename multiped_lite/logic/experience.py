@@ -18,6 +18,7 @@ from multiped_lite.limits import MAX_RECORDS, check_int, check_real
 from multiped_lite.robot import MODULE_TYPES
 
 from .formats import MAX_CODES, FormatError, read_npz, write_npz
+from .options import LearnerConfig
 from .predicates import Vocabulary
 
 __all__ = ["Experience", "check_span"]
@@ -189,7 +190,7 @@ class Experience:
     def __init__(
         self,
         n_inputs: int = 2,
-        window: int | None = None,
+        window: int | None = LearnerConfig.window,
         capacity: int = 1024,
         *,
         pattern: str | None = None,

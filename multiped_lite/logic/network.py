@@ -9,7 +9,6 @@ exploration strategy (:mod:`.exploration`), the separation of a broken module
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 from collections.abc import Sequence
 
@@ -97,7 +96,7 @@ class LogicNetwork:
             type_predicates=cfg.type_predicates,
         )
         self.rng_ = np.random.default_rng(self.random_state)
-        self.search_ = SPISearch(voc, **dataclasses.asdict(cfg.search))
+        self.search_ = SPISearch(voc, cfg.search)
         self.experience_ = Experience(
             voc.n_inputs, window=cfg.window, pattern=voc.pattern, n_levels=voc.n_levels
         )

@@ -19,6 +19,7 @@ import numpy as np
 from multiped_lite.limits import check_bool, check_int, check_real, check_seed
 
 from .index import RuleIndex
+from .options import ExplorationConfig, LearnerConfig
 from .predicates import Vocabulary
 from .rules import Rule, RuleSet
 
@@ -77,9 +78,10 @@ class LogicNeuron:
     index : the module it controls (0-based; printed 1-based as in the paper).
     vocabulary : predicate sets of the network.
     rules : the (shared) rule base; None = no rules yet.
-    epsilon : probability of exploring although a rule applies.
-    use_roots : let the most general rules ``∀i (Y(i) → r)`` decide too (default off:
-        with no accepted rule the neuron explores).
+    epsilon : probability of exploring although a rule applies (default: the learner's,
+        :class:`~.options.ExplorationConfig`).
+    use_roots : let the most general rules ``∀i (Y(i) → r)`` decide too (default, as
+        :class:`~.options.LearnerConfig`'s, off: with no accepted rule the neuron explores).
     random_state : seed of its own generator, or a generator (used by :meth:`act` when it
         is given no draw).
     """
@@ -89,8 +91,8 @@ class LogicNeuron:
         index: int,
         vocabulary: Vocabulary,
         rules: RuleSet | None = None,
-        epsilon: float = 0.05,
-        use_roots: bool = False,
+        epsilon: float = ExplorationConfig.epsilon,
+        use_roots: bool = LearnerConfig.use_roots,
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         if not isinstance(vocabulary, Vocabulary):

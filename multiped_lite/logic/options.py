@@ -38,7 +38,6 @@ from multiped_lite.limits import (
     check_real,
 )
 
-from .cells import EVIDENCE
 from .significance import TESTS
 
 __all__ = [
@@ -55,13 +54,24 @@ __all__ = [
     "OUTPUT_SYMBOLS",
     "REMOVED_OPTIONS",
     "removed_option",
+    "EVIDENCE",
+    "FDR",
 ]
+
+EVIDENCE = ("cycle", "record")
+"""Units of evidence: a step cycle (its records share one reward) or every record."""
+FDR = ("none", "bh")
+"""Control of false discoveries over a level's candidates: none (every test at alpha) or
+Benjamini-Hochberg."""
 
 EXPLORATION = ("neuron", "type", "gait")
 VARIANT_SCOPES = ("type", "module", "both")
 GREEDY_FALLBACKS = ("roots", "level0")
 SEPARATE_ON = ("never", "mismatch")
 OUTPUT_SYMBOLS = ("typed", "shared")
+MAX_BASE_DEPTH = 4
+"""The deepest base (every conjunction of that many predicates is a candidate: their number
+grows as the power of the depth)."""
 MAX_WINDOW_TICKS = 100_000
 """The longest mismatch window (the ring holds that many ticks of every module)."""
 
@@ -112,7 +122,8 @@ class SearchConfig:
     test: str = "mannwhitney"
     """Significance test of a refinement: ``"mannwhitney"``, ``"welch"`` or ``"fisher"``."""
     alpha: float = 0.05
-    """Level of that test, in (0, 1): a refinement is accepted when p < alpha."""
+    """Level of that test, in (0, 1): a refinement is accepted when p < alpha (with
+    ``fdr="bh"``: the false discovery rate allowed among each level's accepted rules)."""
     min_support: float = 4
     """Least support a refinement needs to be tested: its effective number of independent
     cycles (with ``evidence="record"``: its records)."""
@@ -123,15 +134,26 @@ class SearchConfig:
     """Least rise of the estimate over the parent rule for a refinement to count (>= 0)."""
     max_depth: int | None = None
     """Most input conditions in one rule (None: as many as the inputs allow)."""
+    base_depth: int = 1
+    """Premises of up to this many predicates are tried straight from the roots, as every
+    conjunction (each still tested against its best accepted sub-rule, at worst its root);
+    deeper rules only refine accepted ones. 1: refine accepted rules only (the paper's
+    scheme). 2 reaches an exception whose one-predicate sub-rules are both below the root."""
+    fdr: str = "none"
+    """``"none"``: every refinement tested at ``alpha`` on its own; ``"bh"``:
+    Benjamini-Hochberg over each level's candidates, so ``alpha`` bounds the expected share
+    of false rules among a level's accepted ones."""
 
     def __post_init__(self) -> None:
         check_choice(self.test, "test", TESTS)
         check_choice(self.evidence, "evidence", EVIDENCE)
+        check_choice(self.fdr, "fdr", FDR)
         check_real(self.alpha, "alpha", 0, 1, open_lo=True, open_hi=True)
         check_real(self.min_support, "min_support", 0)
         check_real(self.min_gain, "min_gain", 0)
         check_int(self.max_depth, "max_depth", 0, none_ok=True)
-        for name in ("alpha", "min_support", "min_gain", "max_depth"):
+        check_int(self.base_depth, "base_depth", 1, MAX_BASE_DEPTH)
+        for name in ("alpha", "min_support", "min_gain", "max_depth", "base_depth"):
             _set(self, name, getattr(self, name))
 
 

@@ -47,6 +47,7 @@ import numpy as np
 from multiped_lite.limits import check_choice, check_int
 
 from .formats import MAX_CODES
+from .options import LearnerConfig
 
 __all__ = [
     "InputPredicate",
@@ -224,9 +225,11 @@ class Vocabulary:
     n_levels : number of output levels of every module.
     input_sizes : number of values of each input (all neurons share the same inputs);
         default ``(n_levels, n_levels)`` = (level of module 1 now, level at previous tick).
-    output_symbols : ``"typed"`` (default; type-specific symbols), ``"shared"`` (the
-        paper's shared symbols ``y0..y{m-1}``) or a mapping type -> symbols per level.
-    type_predicates : add ``type(i) = T`` predicates (extension, default off).
+    output_symbols : ``"typed"`` (default, as :class:`~.options.LearnerConfig`'s;
+        type-specific symbols), ``"shared"`` (the paper's shared symbols ``y0..y{m-1}``) or
+        a mapping type -> symbols per level.
+    type_predicates : add ``type(i) = T`` predicates (extension, default off as in
+        LearnerConfig).
     neuron_predicates : add ``i = j`` predicates (default on).
     input_labels : optional per-input value labels used when printing.
     """
@@ -236,8 +239,8 @@ class Vocabulary:
         pattern: str = "SLSLSL",
         n_levels: int = 3,
         input_sizes: Sequence[int] | None = None,
-        output_symbols: str | Mapping[str, Sequence[str]] = "typed",
-        type_predicates: bool = False,
+        output_symbols: str | Mapping[str, Sequence[str]] = LearnerConfig.output_symbols,
+        type_predicates: bool = LearnerConfig.type_predicates,
         neuron_predicates: bool = True,
         input_labels: Sequence[Sequence[str] | None] | None = None,
     ) -> None:

@@ -19,19 +19,32 @@ sit below type rules, which sit below general rules.
 The parent is the accepted sub-rule with the highest estimate (the hardest comparison).
 Accepted rules are refined further; rules without accepted refinements are maximally
 specific. The result (``rules_``) is a :class:`~.rules.RuleSet` in a deterministic order.
+
+Two options of :class:`~.options.SearchConfig` widen this scheme (both off by default):
+
+- ``base_depth=d > 1``: every conjunction of up to d predicates is a candidate, not only
+  the refinements of accepted rules (as Vityaev and Pak's probconcepts starts). An
+  exception whose one-predicate sub-rules are both below their root is then reached. Its
+  parent is the best accepted rule more general than it at any depth (at worst the root:
+  its sub-rules may all have been rejected); conditions 1-4 are the same.
+- ``fdr="bh"``: the candidates of one level are decided together by the Benjamini-Hochberg
+  procedure at level ``alpha`` instead of each at ``alpha``, so among the hundreds of
+  candidates of a search the expected share of false acceptances stays below ``alpha``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from multiped_lite.limits import check_bool, check_int, check_real
+from multiped_lite.limits import check_bool, check_real
 
-from .cells import check_options, check_separate
+from .cells import check_separate
 from .experience import Experience
+from .options import SearchConfig
 from .predicates import (
     InputPredicate,
     NeuronPredicate,
@@ -43,7 +56,7 @@ from .rules import Rule, RuleSet
 from .statistics import CycleStatistics
 from .table import EvidenceTable
 
-__all__ = ["EvidenceTable", "SPISearch"]
+__all__ = ["EvidenceTable", "SPISearch", "bh_cutoff"]
 
 
 @dataclass
@@ -81,6 +94,21 @@ class _Tested:
     screened: bool  # beats the parent and every sub-rule: worth a significance test
 
 
+def bh_cutoff(p_values: np.ndarray, m: int, q: float) -> float:
+    """The Benjamini-Hochberg cutoff: hypotheses with p <= it are rejected, at false
+    discovery rate ``q`` among ``m`` hypotheses of which ``p_values`` are those tested
+    (the others count with p = 1). -1 when none is rejected.
+
+    >>> bh_cutoff(np.array([0.001, 0.02, 0.03, 0.5]), 4, 0.05)
+    0.03
+    """
+    if m < len(p_values):
+        raise ValueError(f"m={m} hypotheses cannot be fewer than the {len(p_values)} p-values")
+    ps = np.sort(np.asarray(p_values, float))
+    below = np.flatnonzero(ps <= q * np.arange(1, len(ps) + 1) / m)
+    return float(ps[below[-1]]) if len(below) else -1.0
+
+
 def _key(premise, conclusion) -> tuple:
     return (frozenset(premise), conclusion)
 
@@ -100,13 +128,10 @@ class SPISearch:
     Parameters
     ----------
     vocabulary : the predicates (module pattern, levels, inputs, symbols).
-    test : ``"mannwhitney"`` (default), ``"welch"`` or ``"fisher"`` (on binarized rewards).
-    alpha : significance level of the one-sided refinement test.
-    min_support : minimum effective number of independent cycles covered by a refinement.
-    evidence : ``"cycle"`` (default; records of a cycle share one reward and count as one
-        unit) or ``"record"`` (naive: every record independent; for comparison only).
-    min_gain : a refinement must beat its parent's estimate by more than this.
-    max_depth : maximum number of premise predicates (None: no limit).
+    config : the search's hyperparameters, a :class:`~.options.SearchConfig` (None: its
+        defaults): test, alpha, min_support, evidence, min_gain, max_depth, base_depth, fdr.
+    **options : fields of that config given by name (``SPISearch(voc, alpha=0.01)``), each
+        replacing the config's; an unknown name is a TypeError listing them.
     binarize_at : reward threshold of the Fisher test (default: median reward).
     incremental : keep the experience's statistics between fits and add only the cycles
         closed since (:mod:`.statistics`; default). False rebuilds an
@@ -115,37 +140,37 @@ class SPISearch:
         deflated counts to integers, and exact half-integers (integer-structured data) would
         be decided by rounding. An implementation switch, not a hyperparameter.
 
-    The settings are checked here and again at every :meth:`fit` (ValueError / TypeError
-    naming the setting and its value). Who is kept apart is an argument of :meth:`fit`.
+    Every config field is also an attribute (``search.alpha = 0.01`` between fits makes a
+    new, checked config). Bad settings are a ValueError / TypeError naming the setting and
+    its value. Who is kept apart is an argument of :meth:`fit`.
 
     Attributes after :meth:`fit`: ``rules_`` (RuleSet), ``n_candidates_`` (refinements with
-    enough support), ``n_tests_`` (significance tests run), ``fit_seconds_``.
+    enough support), ``n_tests_`` (significance tests run), ``n_fdr_rejected_``
+    (refinements significant at alpha on their own but not under ``fdr="bh"``),
+    ``fit_seconds_``.
     """
 
     def __init__(
         self,
         vocabulary: Vocabulary,
+        config: SearchConfig | None = None,
         *,
-        test: str = "mannwhitney",
-        alpha: float = 0.05,
-        min_support: float = 4,
-        evidence: str = "cycle",
-        min_gain: float = 0.0,
-        max_depth: int | None = None,
         binarize_at: float | None = None,
         incremental: bool = True,
+        **options,
     ) -> None:
         if not isinstance(vocabulary, Vocabulary):
             raise TypeError(
                 f"vocabulary={vocabulary!r} must be a Vocabulary, e.g. Vocabulary('SLSLSL')"
             )
+        if config is not None and not isinstance(config, SearchConfig):
+            raise TypeError(f"config={config!r} must be a SearchConfig (or None)")
+        unknown = [k for k in options if k not in _FIELDS]
+        if unknown:
+            known = ", ".join([*_FIELDS, "binarize_at", "incremental"])
+            raise TypeError(f"unknown search option {unknown[0]!r}: use one of {known}")
         self.vocabulary = vocabulary
-        self.test = test
-        self.alpha = alpha
-        self.min_support = min_support
-        self.evidence = evidence
-        self.min_gain = min_gain
-        self.max_depth = max_depth
+        self.config = dataclasses.replace(config or SearchConfig(), **options)
         self.binarize_at = binarize_at
         self.incremental = check_bool(incremental, "incremental")
         self._check()
@@ -153,14 +178,9 @@ class SPISearch:
         self._structure_cache: dict | None = None
 
     def _check(self) -> None:
-        """The settings (as they are now: they may be set between fits) each typed and in
-        range, or a ValueError / TypeError naming it."""
-        check_options(self.test, self.evidence)
-        check_real(self.alpha, "alpha", 0, 1, open_lo=True, open_hi=True)
-        check_real(self.min_support, "min_support", 0)
-        check_real(self.min_gain, "min_gain", 0)
-        check_int(self.max_depth, "max_depth", 0, none_ok=True)
+        """The settings besides the config (checked when it is made), as they are now."""
         check_real(self.binarize_at, "binarize_at", none_ok=True)
+        check_bool(self.incremental, "incremental")
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
@@ -168,15 +188,8 @@ class SPISearch:
         return state
 
     def get_params(self) -> dict:
-        return {
-            "test": self.test,
-            "alpha": self.alpha,
-            "min_support": self.min_support,
-            "evidence": self.evidence,
-            "min_gain": self.min_gain,
-            "max_depth": self.max_depth,
-            "binarize_at": self.binarize_at,
-        }
+        """The config's fields and ``binarize_at`` (JSON-able)."""
+        return {**{k: getattr(self.config, k) for k in _FIELDS}, "binarize_at": self.binarize_at}
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
@@ -189,15 +202,23 @@ class SPISearch:
         ev, rules = self.evidence_, self.rules_
         unit = "cycles" if self.evidence == "cycle" else "records (naive)"
         apart = f", kept apart: {[j + 1 for j in ev.separate]}" if ev.separate else ""
+        if self.fdr == "bh":
+            chance = (
+                f"Benjamini-Hochberg per level at {self.alpha}: {self.n_fdr_rejected_} "
+                "significant on their own were not accepted"
+            )
+        else:
+            chance = (
+                f"under pure noise about alpha x candidates = "
+                f"{self.alpha * self.n_candidates_:.1f} would be accepted by chance"
+            )
         return "\n".join(
             [
                 repr(self) + apart,
                 f"experience: {ev.n_records} rewarded records, {ev.n_cycles} {unit}, "
                 f"{ev.n_cells} distinct (neuron, inputs, output) cells",
                 f"refinements with enough support: {self.n_candidates_}, significance tests: "
-                f"{self.n_tests_}, accepted: {len(rules.accepted())} "
-                f"(under pure noise about alpha x candidates = "
-                f"{self.alpha * self.n_candidates_:.1f} would be accepted by chance)",
+                f"{self.n_tests_}, accepted: {len(rules.accepted())} ({chance})",
                 f"search time: {self.fit_seconds_ * 1e3:.1f} ms",
                 repr(rules),
             ]
@@ -297,10 +318,13 @@ class SPISearch:
         level = 0
         while frontier:
             level += 1
-            frontier = run.refine(frontier, level)
+            accepted = run.refine(frontier, level)
+            # within the base depth every conjunction is refined, beyond only accepted rules
+            frontier = run.open if level < self.base_depth else accepted
         rules = run.rules()
         self.n_candidates_ = run.n_candidates
         self.n_tests_ = run.n_tests
+        self.n_fdr_rejected_ = run.n_fdr_rejected
         self.fit_seconds_ = time.perf_counter() - t0
         meta = {
             "search": self.get_params(),
@@ -324,6 +348,26 @@ class SPISearch:
         return EvidenceTable(voc, experience, self.test, self.evidence, self.binarize_at, separate)
 
 
+_FIELDS = tuple(f.name for f in dataclasses.fields(SearchConfig))
+
+
+def _config_field(name: str) -> property:
+    """An attribute of the search that reads its config's field and, when set, replaces
+    the config by a checked copy with the new value."""
+
+    def get(self):
+        return getattr(self.config, name)
+
+    def set_(self, value) -> None:
+        self.config = dataclasses.replace(self.config, **{name: value})
+
+    return property(get, set_, doc=f"The config's ``{name}`` (see SearchConfig).")
+
+
+for _name in _FIELDS:
+    setattr(SPISearch, _name, _config_field(_name))
+
+
 class _Fit:
     """One run of the search over the evidence of one fit."""
 
@@ -333,7 +377,8 @@ class _Fit:
         self.est: dict[tuple, tuple[float, float]] = {}  # rule key -> (records, estimate)
         self.accepted: dict[tuple, _Node] = {}
         self.tested: set[tuple] = set()
-        self.n_candidates = self.n_tests = 0
+        self.n_candidates = self.n_tests = self.n_fdr_rejected = 0
+        self.open: list[_Candidate] = []  # within the base depth: the rules to refine next
 
     def estimates(self, keys: list[tuple]) -> None:
         """Records and estimate of every rule of ``keys`` not estimated yet."""
@@ -368,9 +413,12 @@ class _Fit:
                 self.est[_key(prem, y)] = (float(nk), float(ek))
         return roots
 
-    def refine(self, frontier: list[_Node], level: int) -> list[_Node]:
-        """The refinements of the rules ``frontier`` accepted at depth ``level``."""
+    def refine(self, frontier: list, level: int) -> list[_Node]:
+        """The refinements of the rules ``frontier`` (accepted at depth ``level - 1``, or
+        within the base depth all rules of that depth) that are accepted at ``level``;
+        ``open`` becomes the candidates of this level that may have refinements."""
         cands = self._untested(frontier)
+        self.open = []
         if not cands:
             return []
         items = sorted(cands.items(), key=lambda kv: kv[1].order)
@@ -378,22 +426,37 @@ class _Fit:
         keys = [k for k, _ in items]
         gens = self._generalizations(items)
         self.estimates(keys + [g for k in keys for g in gens[k]])
+        if level < self.search.base_depth:
+            least = max(self.search.min_support, 1e-12)  # support <= records
+            self.open = [cands[k] for k in keys if self.est[k][0] >= least]
         tested = self._with_parents(keys, gens)
         if not tested:
             return []
-        support, p_value, enough = self._test(keys, tested)
+        support, p_value, enough, m = self._test(keys, tested)
         self.n_tests += len(enough)
         new = []
-        for j in enough:
-            if p_value[j] < self.search.alpha:
-                k, t = keys[tested[j].row], tested[j]
-                n_k, e_k = self.est[k]
-                c = cands[k]
-                sup, p = float(support[j]), float(p_value[j])
-                node = _Node(c.premise, c.conclusion, n_k, e_k, sup, p, t.parent, level)
-                self.accepted[k] = node
-                new.append(node)
+        for j in self._significant(p_value, enough, m):
+            k, t = keys[tested[j].row], tested[j]
+            n_k, e_k = self.est[k]
+            c = cands[k]
+            sup, p = float(support[j]), float(p_value[j])
+            node = _Node(c.premise, c.conclusion, n_k, e_k, sup, p, t.parent, level)
+            self.accepted[k] = node
+            new.append(node)
         return new
+
+    def _significant(self, p_value: np.ndarray, enough: list[int], m: int) -> list[int]:
+        """The tested candidates ``enough`` that are accepted: p < alpha, or with
+        ``fdr="bh"`` Benjamini-Hochberg at level alpha over the ``m`` candidates of the
+        level with enough support (those not tested count with p = 1)."""
+        alpha = self.search.alpha
+        plain = [j for j in enough if p_value[j] < alpha]
+        if self.search.fdr == "none" or not enough:
+            return plain
+        cut = bh_cutoff(p_value[enough], m, alpha)
+        out = [j for j in enough if p_value[j] <= cut]
+        self.n_fdr_rejected += len(set(plain) - set(out))
+        return out
 
     def _untested(self, frontier: list[_Node]) -> dict[tuple, _Candidate]:
         """The refinements of ``frontier`` not tested before (within ``max_depth``)."""
@@ -419,15 +482,20 @@ class _Fit:
         return gens
 
     def _with_parents(self, keys: list[tuple], gens: dict) -> list[_Tested]:
-        """The candidates with a parent (the accepted sub-rule with the highest estimate)
-        that covers more records, and whether each beats the parent and every sub-rule."""
+        """The candidates with a parent (the accepted sub-rule with the highest estimate;
+        with a base depth > 1, whose conjunctions may have no accepted sub-rule, the best
+        accepted rule more general at any depth, at worst the root) that covers more
+        records, and whether each beats the parent and every sub-rule."""
         est, acc, order = self.est, self.accepted, self.search._order
+        deep = self.search.base_depth > 1
         out = []
         for idx, k in enumerate(keys):
             n_k, e_k = est[k]
             if n_k <= 0:
                 continue
             parents = [g for g in gens[k] if g in acc]
+            if deep:
+                parents += self._accepted_above(gens[k])
             if not parents:
                 continue
             par = min(parents, key=lambda g: (-acc[g].est, order(*g)))
@@ -440,23 +508,42 @@ class _Fit:
             out.append(_Tested(idx, par, screened))
         return out
 
+    def _accepted_above(self, gens: list[tuple]) -> list[tuple]:
+        """The accepted rules among the generalizations of the rules ``gens``, all the way
+        to the roots (the rules of a neuron kept apart: its own only)."""
+        seen, todo, out = set(gens), list(gens), []
+        while todo:
+            k = todo.pop()
+            up = [_key(g, k[1]) for g in self.search._generalizations(tuple(k[0]))]
+            j = _neuron_of(k[0])
+            if j in self.separate:
+                up = [g for g in up if _neuron_of(g[0]) == j]
+            for g in up:
+                if g not in seen:
+                    seen.add(g)
+                    todo.append(g)
+                    if g in self.accepted:
+                        out.append(g)
+        return out
+
     def _test(self, keys: list[tuple], tested: list[_Tested]):
-        """(support, p-value, sorted positions of those tested) of the candidates
-        ``tested``, per parent restricted to the parent's cells (small dense blocks)."""
+        """(support, p-value, sorted positions of those tested, how many have enough
+        support) of the candidates ``tested``, per parent restricted to the parent's cells
+        (small dense blocks)."""
         support = np.zeros(len(tested))
         p_value = np.ones(len(tested))
         by_parent: dict[tuple, list[int]] = {}
         for j, t in enumerate(tested):
             by_parent.setdefault(t.parent, []).append(j)
         kmask = self.ev.rule_mask
-        enough = []
+        enough, m = [], 0
         for par, js in by_parent.items():
             idx = np.flatnonzero(kmask(par))
             K1 = np.array([kmask(keys[tested[j].row])[idx] for j in js])
             split = self.ev.split(idx, K1)
             support[js] = split.support
             ok = split.support >= self.search.min_support
-            self.n_candidates += int(np.count_nonzero(ok))
+            m += int(np.count_nonzero(ok))
             sel = np.flatnonzero(ok & np.array([tested[j].screened for j in js]))
             if not len(sel):
                 continue
@@ -464,7 +551,8 @@ class _Fit:
             for q in sel:
                 p_value[js[q]] = p_sel[q]
                 enough.append(js[q])
-        return support, p_value, sorted(enough)
+        self.n_candidates += m
+        return support, p_value, sorted(enough), m
 
     def rules(self) -> list[Rule]:
         """The accepted rules; ids: roots first, then by level, output symbol, premise."""

@@ -36,6 +36,7 @@ from .cells import (
     test_values,
 )
 from .experience import Experience
+from .options import SearchConfig
 from .predicates import Vocabulary
 from .significance import GroupComparison, compare_sums
 
@@ -316,10 +317,14 @@ class CycleStatistics:
 
     # ------------------------------------------------------------------ per fit
     def evidence(
-        self, test: str = "mannwhitney", evidence: str = "cycle", binarize_at=None, separate=()
+        self,
+        test: str = SearchConfig.test,
+        evidence: str = SearchConfig.evidence,
+        binarize_at=None,
+        separate=(),
     ) -> CycleEvidence:
         """The statistics of one fit (test values of the current rewards; ``separate``: the
-        0-based neurons kept apart)."""
+        0-based neurons kept apart; ``test`` and ``evidence`` default to SearchConfig's)."""
         return CycleEvidence(self, test, evidence, binarize_at, separate)
 
 
@@ -331,8 +336,8 @@ class CycleEvidence(CellMasks):
     def __init__(
         self,
         statistics: CycleStatistics,
-        test: str = "mannwhitney",
-        evidence: str = "cycle",
+        test: str = SearchConfig.test,
+        evidence: str = SearchConfig.evidence,
         binarize_at: float | None = None,
         separate=(),
     ) -> None:

@@ -12,6 +12,7 @@ import scipy.sparse as sp
 
 from .cells import CellMasks, cell_keys, cell_space, check_options, check_records, test_values
 from .experience import Experience
+from .options import SearchConfig
 from .predicates import Vocabulary
 from .significance import GroupComparison, compare_groups, mask_product
 
@@ -24,15 +25,15 @@ class EvidenceTable(CellMasks):
     A *cell* is a distinct (neuron, inputs, output level) combination (:mod:`.cells`); every
     predicate is a 0/1 mask over cells, so any rule's statistics are a few matrix products.
     ``separate``: the 0-based neurons kept apart (their records count only for rules that
-    name them).
+    name them). ``test`` and ``evidence`` default to :class:`~.options.SearchConfig`'s.
     """
 
     def __init__(
         self,
         vocabulary: Vocabulary,
         experience: Experience,
-        test: str = "mannwhitney",
-        evidence: str = "cycle",
+        test: str = SearchConfig.test,
+        evidence: str = SearchConfig.evidence,
         binarize_at: float | None = None,
         separate=(),
     ) -> None:
