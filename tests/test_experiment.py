@@ -43,14 +43,68 @@ def test_reproduce_writes_every_artefact(tmp_path):
         "ticks_to_85pct",
         "rules_general",
         "rules_specific",
+        "rules_deciding",
         "controller_ms_per_tick",
     ]:
         assert key in saved
+    assert set(saved["rules_deciding"]) == {"general", "type", "module"}
     assert saved["fraction_of_oracle"] == pytest.approx(
         saved["final_bl_per_s"] / saved["oracle_bl_per_s"]
     )
     assert s["oracle_bl_per_s"] > 0 and saved["ticks"] == 150
     assert [t for t, _ in saved["greedy_curve"]] == [50, 100, 150]
+
+
+def test_deciding_rules_are_those_module_view_marks():
+    """On the phase toy module rules decide; `deciding_rules` names each with the cells it
+    decides, exactly the cells `ModuleView` marks by that rule."""
+    from multiped_lite.experiments.core import deciding_rules
+    from multiped_lite.logic import LogicNetwork, toys
+    from multiped_lite.widgets import ModuleView
+
+    env = toys.PhaseToy(random_state=0)
+    net = LogicNetwork(
+        env.pattern,
+        env.n_levels,
+        input_sizes=env.input_sizes,
+        exploration="neuron",
+        epsilon=0.1,
+        random_state=0,
+    )
+    toys.run(net, env, 400, eval_every=100)
+    got = deciding_rules(net, [(0,), (1,)])
+    assert got["module"], "the toy's module rules decide"
+    cells = ModuleView(net).cells()
+    by_id = {r.id: r for r in net.rules_}
+    for kind in ("type", "module"):
+        for entry in got[kind]:
+            assert entry["scope"] == by_id[entry["id"]].scope
+            for phase, module in entry["cells"]:
+                cell = cells[(tuple(phase), module)]
+                assert cell["rule"] == entry["id"] and cell["scope"] == kind
+    marked = {k for k, c in cells.items() if c["scope"] == "module"}
+    assert marked == {(tuple(p), m) for e in got["module"] for p, m in e["cells"]}
+    general = {c["rule"] for c in cells.values() if c["scope"] == "general"}
+    assert got["general"] == len(general)
+
+
+def test_greedy_speed_gives_the_phases_of_the_measured_gait():
+    from multiped_lite.experiments.core import env_of, greedy_speed
+    from multiped_lite.gaits import gait_table
+    from multiped_lite.policy import TablePolicy, evaluate
+
+    exp = KIT.replace(pattern="SLSL")
+    pi = TablePolicy.from_gait(gait_table("walk", exp.spec), exp.spec.n_levels)
+
+    class Net:  # a network stand-in: only its greedy policy is used
+        greedy_action = staticmethod(pi.act)
+
+    env = env_of(exp)
+    speed, phases = greedy_speed(env, Net)
+    assert speed == evaluate(env, pi.act)
+    env.close()
+    assert len(phases) == speed.period == 4
+    assert phases == sorted({(int(a), int(b)) for a, b in phases})
 
 
 def test_reproduce_without_animation_removes_an_earlier_runs_gif(tmp_path):

@@ -246,3 +246,17 @@ def test_the_3d_oracle_starts_from_the_lite_oracle(tmp_path, monkeypatch):
     assert got.model_version == om.model_version("bullet") and got.spec == TINY.to_dict()
     lines = Path(seen["journal"]).read_text().splitlines()
     assert len(lines) == 1 + got.evaluations, "a header and every evaluation, kept"
+
+
+def test_oracle_settings_must_be_integers():
+    from multiped_lite.baselines import oracle as om
+
+    for bad, words in (
+        ({"refine_top": 2.5}, "refine_top=2.5 must be an integer"),
+        ({"max_period": True}, "max_period=True must be an integer"),
+        ({"seed": "0"}, "seed='0' must be an integer"),
+    ):
+        with pytest.raises(ValueError, match=words):
+            om.full_settings("bullet", bad)
+    assert om.full_settings("lite", {"max_period": np.int64(2)})["max_period"] == 2
+    assert type(om.full_settings("lite", {"max_period": np.int64(2)})["max_period"]) is int

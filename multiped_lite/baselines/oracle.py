@@ -306,7 +306,10 @@ def full_settings(sim: str, settings: dict) -> dict:
         raise ValueError(
             f"unknown oracle setting(s) {unknown} for {sim!r}: known {sorted(defaults)}"
         )
-    defaults.update(settings)
+    for name, v in settings.items():
+        if isinstance(v, bool | np.bool_) or not isinstance(v, int | np.integer):
+            raise ValueError(f"oracle setting {name}={v!r} must be an integer")
+        defaults[name] = int(v)
     return defaults
 
 

@@ -44,7 +44,15 @@ from multiped_lite.limits import check_choice, check_int, check_ticks
 from multiped_lite.train import ticks_to
 
 from .artefacts import Artefacts
-from .core import RunResult, Summary, check_experiment, env_of, train_run
+from .core import (
+    RunResult,
+    Summary,
+    check_experiment,
+    env_of,
+    final_faults,
+    greedy_speed,
+    train_run,
+)
 
 __all__ = [
     "ARTEFACTS",
@@ -277,7 +285,14 @@ def _summary(exp: Experiment, net, res, healthy: float, faulty: float) -> dict:
     modules = _fault_modules(exp, faults)
     metrics = recovery_metrics(res.greedy, at, healthy, faulty)
     final = metrics["final_bl_per_s"]
-    common = Summary.of(exp, res.greedy, oracle=faulty, final=final, controller=net, result=res)
+    env = env_of(exp, final_faults(exp))
+    try:
+        phases = greedy_speed(env, net)[1]  # the phases of the final greedy gait
+    finally:
+        env.close()
+    common = Summary.of(
+        exp, res.greedy, oracle=faulty, final=final, controller=net, result=res, phases=phases
+    )
     return {
         **common.to_dict(),
         "net_overrides": exp.learner_changes(),

@@ -24,7 +24,9 @@ __all__ = [
     "TIMINGS",
     "build",
     "check_experiment",
+    "deciding_rules",
     "env_of",
+    "greedy_speed",
     "rule_counts",
     "train_run",
 ]
@@ -113,6 +115,50 @@ def rule_counts(rules) -> dict:
     }
 
 
+def greedy_speed(env, network):
+    """``(PolicySpeed, phases)``: the steady speed of the network's greedy policy on `env`
+    (`policy.evaluate`) and the inputs (phases) it meets while measured, sorted."""
+    from multiped_lite.policy import evaluate
+
+    seen: list[tuple[int, ...]] = []
+
+    def policy(obs):
+        seen.append(tuple(int(v) for v in obs))
+        return network.greedy_action(obs)
+
+    speed = evaluate(env, policy)
+    return speed, sorted(set(seen[-speed.ticks :]))
+
+
+def deciding_rules(network, phases) -> dict:
+    """Which accepted rules decide the greedy outputs in `phases` (the inputs of a greedy
+    gait, `greedy_speed`): ``{"general": n, "type": [...], "module": [...]}`` — the number
+    of general rules that decide, and each deciding type or module rule with its ``id``,
+    ``scope``, ``rule`` (its text) and the ``cells`` it decides, ``[[phase, module], ...]``
+    (modules 1-based)."""
+    found: dict[int, dict] = {}
+    general = set()
+    for x in phases:
+        x = network._obs(x)
+        for n in network.neurons_:
+            rule = n.greedy(x, -1).rule
+            if rule is None:
+                continue
+            if rule.scope == "general":
+                general.add(rule.id)
+                continue
+            entry = found.setdefault(
+                rule.id,
+                {"id": rule.id, "scope": rule.scope, "rule": str(rule), "cells": []},
+            )
+            entry["cells"].append([list(x), n.index + 1])
+    out = {"general": len(general), "type": [], "module": []}
+    for rid in sorted(found):
+        kind = "module" if found[rid]["scope"].startswith("module") else "type"
+        out[kind].append(found[rid])
+    return out
+
+
 def _plain_curve(curve) -> list[tuple[int, float | None]]:
     return [(int(t), None if v is None else float(v)) for t, v in curve]
 
@@ -138,6 +184,8 @@ class Summary:
     """Accepted general rules at the end (None: the controller has no rules)."""
     rules_specific: dict | None = None
     """Accepted specific rules at the end: ``{"type": {T: n}, "module": {j: n}}``."""
+    rules_deciding: dict | None = None
+    """The rules that decide the final greedy gait (`deciding_rules`; None: not measured)."""
     controller_ms_per_tick: float | None = None
     sim_ms_per_tick: float | None = None
     cycles_closed: int | None = None
@@ -158,10 +206,12 @@ class Summary:
         controller: Any = None,
         result: Any = None,
         wall_s: float | None = None,
+        phases=None,
     ) -> Summary:
         """The summary of a run of `experiment` with greedy-speed `curve` and `final`
-        speed; `controller` gives the rule counts, `result` (a `TrainResult`) the timings
-        and cycles."""
+        speed; `controller` gives the rule counts (and, with the final greedy gait's
+        `phases`, the rules that decide it), `result` (a `TrainResult`) the timings and
+        cycles."""
         from multiped_lite.train import ticks_to
 
         curve = _plain_curve(curve)
@@ -176,6 +226,8 @@ class Summary:
             counts = rule_counts(controller.rules_)
             out.rules_general = counts["general"]
             out.rules_specific = {"type": counts["type"], "module": counts["module"]}
+            if phases is not None:
+                out.rules_deciding = deciding_rules(controller, phases)
         if result is not None:
             out.controller_ms_per_tick = result.controller_ms_per_tick
             out.sim_ms_per_tick = result.sim_ms_per_tick

@@ -25,7 +25,15 @@ import numpy as np
 from multiped_lite.config import KIT, Experiment
 
 from .artefacts import Artefacts
-from .core import RunResult, Summary, check_experiment, env_of, final_faults, train_run
+from .core import (
+    RunResult,
+    Summary,
+    check_experiment,
+    env_of,
+    final_faults,
+    greedy_speed,
+    train_run,
+)
 
 __all__ = ["ARTEFACTS", "reproduce"]
 
@@ -61,7 +69,6 @@ def reproduce(
     and the experiment. `oracle_settings`: of `multiped_lite.baselines.oracle.oracle`.
     """
     from multiped_lite.baselines.oracle import oracle
-    from multiped_lite.policy import evaluate
 
     exp = check_experiment(config)
     files = Artefacts(out, ARTEFACTS)
@@ -74,10 +81,16 @@ def reproduce(
     best = oracle(exp.sim, exp.spec, faults=faults or None, **(oracle_settings or {}))
     net, res = train_run(exp, progress=progress)
     eval_env = env_of(exp, faults)
-    final = evaluate(eval_env, net.greedy_action)
+    final, phases = greedy_speed(eval_env, net)
     eval_env.close()
     summary = Summary.of(
-        exp, res.greedy, oracle=best.bl_per_s, final=final.bl_per_s, controller=net, result=res
+        exp,
+        res.greedy,
+        oracle=best.bl_per_s,
+        final=final.bl_per_s,
+        controller=net,
+        result=res,
+        phases=phases,
     ).to_dict()
     summary["oracle_gait"] = best.gait
     summary["walked_bl_per_s_last_200"] = res.walked_bl_per_s(200)
