@@ -20,3 +20,42 @@ def _drive(net, env, obs, ticks):
 def drive():
     """:func:`_drive`, the online loop continued from a given input and tick range."""
     return _drive
+
+
+REL_TOL = 1e-9
+"""Pinned floats agree to this relative tolerance: the same code gives the same run bitwise
+on one machine, but numpy's and the simulators' vectorised arithmetic may round the last
+bits differently on another processor (e.g. AVX-512 vs AVX2)."""
+
+
+def _differences(got, want, where="") -> list[str]:
+    """Where `got` and `want` (JSON-like data) differ: floats beyond `REL_TOL`, anything
+    else at all."""
+    if isinstance(want, float) or isinstance(got, float):
+        ok = isinstance(got, int | float) and isinstance(want, int | float)
+        ok = ok and bool(np.isclose(got, want, rtol=REL_TOL, atol=1e-15, equal_nan=True))
+        return [] if ok else [f"{where or 'value'}: {got!r} != {want!r}"]
+    if isinstance(want, dict) and isinstance(got, dict):
+        if set(got) != set(want):
+            return [f"{where or 'value'}: keys {sorted(got)} != {sorted(want)}"]
+        return [d for k in want for d in _differences(got[k], want[k], f"{where}[{k!r}]")]
+    if isinstance(want, list) and isinstance(got, list | tuple):
+        if len(got) != len(want):
+            return [f"{where or 'value'}: {len(got)} items != {len(want)}"]
+        return [
+            d
+            for i, (a, b) in enumerate(zip(got, want, strict=True))
+            for d in _differences(a, b, f"{where}[{i}]")
+        ]
+    return [] if got == want else [f"{where or 'value'}: {got!r} != {want!r}"]
+
+
+@pytest.fixture
+def same_numbers():
+    """``same_numbers(got, want)``: assert equal JSON-like data, floats within `REL_TOL`."""
+
+    def check(got, want):
+        diffs = _differences(got, want)
+        assert not diffs, "; ".join(diffs[:5])
+
+    return check

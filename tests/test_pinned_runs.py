@@ -10,6 +10,11 @@ regenerates them:
     MULTIPED_REPIN=1 .venv/bin/python -m pytest tests/test_pinned_runs.py
 
 and says so in its commit.
+
+Integers (cycles, rule counts, the digest of the inputs and actions of every tick) must be
+equal; floats (speeds, the forward distance every 100 ticks) equal up to the last bits
+(`conftest.REL_TOL`): on another processor numpy's and the simulators' vectorised
+arithmetic may round differently, which a digest of the floats would call a change.
 """
 
 from __future__ import annotations
@@ -61,7 +66,8 @@ def _train_run(sim: str, seed: int, variant: str) -> dict:
         "cycles_closed": s.cycles_closed,
         "rules": [s.rules_general, s.rules_specific["type"], s.rules_specific["module"]],
         "greedy_curve": [list(g) for g in s.greedy_curve],
-        "history": _digest(res.obs, res.actions, res.forward_m),
+        "history": _digest(res.obs, res.actions),
+        "forward_m": [float(x) for x in res.forward_m[99::100]],
     }
 
 
@@ -76,7 +82,7 @@ def _adapt_run() -> dict:
     return json.loads(json.dumps({k: v for k, v in s.items() if k not in drop}))
 
 
-def _check(key: str, got: dict) -> None:
+def _check(key: str, got: dict, same_numbers) -> None:
     pins = json.loads(PINS.read_text()) if PINS.exists() else {}
     if REPIN:
         pins[key] = got
@@ -87,13 +93,13 @@ def _check(key: str, got: dict) -> None:
     got = json.loads(json.dumps(got))
     missing = sorted(set(pins[key]) - set(got))
     assert not missing, f"{key}: the run no longer gives {missing}"
-    assert {k: got[k] for k in pins[key]} == pins[key]  # (a summary may gain fields)
+    same_numbers({k: got[k] for k in pins[key]}, pins[key])  # (a summary may gain fields)
 
 
 @pytest.mark.parametrize("key, sim, seed, variant", RUNS, ids=[r[0] for r in RUNS])
-def test_training_run_is_pinned(key, sim, seed, variant):
-    _check(key, _train_run(sim, seed, variant))
+def test_training_run_is_pinned(key, sim, seed, variant, same_numbers):
+    _check(key, _train_run(sim, seed, variant), same_numbers)
 
 
-def test_adapt_run_is_pinned():
-    _check("adapt-lite-reverse4-0", _adapt_run())
+def test_adapt_run_is_pinned(same_numbers):
+    _check("adapt-lite-reverse4-0", _adapt_run(), same_numbers)

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from multiped_lite.limits import check_int
+from multiped_lite.limits import check_int, check_real
 
 from .experience import Experience, check_span
 from .exploration import check_removed_state, make_exploration
@@ -111,6 +111,7 @@ class LogicNetwork:
         self._fallback_levels = np.zeros(voc.n_neurons, dtype=np.int64)
         self.decisions_: list[Decision] = []
         self.n_cycles_ = 0
+        self.baseline_: float | None = None  # reward_baseline: the moving average so far
         self.history_ = RuleHistory()
         self._last_tick: int | None = None
         self._sent: list[int] | None = None  # the levels sent at the last tick
@@ -268,7 +269,7 @@ class LogicNetwork:
         of records that got the reward.
         """
         first_tick, last_tick = check_span(first_tick, last_tick)
-        n = self.experience_.assign_reward(first_tick, last_tick, r)
+        n = self.experience_.assign_reward(first_tick, last_tick, self._relative(r))
         self.n_cycles_ += 1
         if self.n_cycles_ % self.config.refit_every == 0:
             self.search_.fit(self.experience_, separate=self.separation_.apart)
@@ -277,6 +278,18 @@ class LogicNetwork:
             first_tick, last_tick, self.neurons_, self.groups_, self.rng_
         )
         return n
+
+    def _relative(self, r: float) -> float:
+        """The reward the records of a cycle get: `r`, or with ``reward_baseline`` `r`
+        minus the moving average of the earlier cycles' rewards (0 for the first cycle),
+        the average then updated with `r`."""
+        rate = self.config.reward_baseline
+        if rate is None:
+            return r
+        r = check_real(r, "the cycle's reward r")
+        base = self.baseline_
+        self.baseline_ = float(r) if base is None else (1 - rate) * base + rate * float(r)
+        return 0.0 if base is None else float(r) - base
 
     # ------------------------------------------------------------------ checkpoints
     def get_params(self) -> dict:
@@ -305,6 +318,7 @@ class LogicNetwork:
             "rule_spans": {f: [list(s) for s in sp] for f, sp in self.rule_spans_.items()},
             **apart,
             "sent": self._sent,
+            "baseline": self.baseline_,
         }
         return state, {**{f"exp.{k}": a for k, a in arrays.items()}, **apart_arrays}
 
@@ -332,6 +346,7 @@ class LogicNetwork:
         self.history_ = RuleHistory({f: [list(s) for s in sp] for f, sp in spans.items()})
         self.rng_.bit_generator.state = state["rng"]
         self.n_cycles_ = int(state["n_cycles"])
+        self.baseline_ = state.get("baseline")
         self._last_tick = state["last_tick"]
 
     def _saved_experience(self, state: dict, arrays: dict) -> Experience:

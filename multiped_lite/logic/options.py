@@ -222,6 +222,11 @@ class LearnerConfig:
     """Keep only this many most recent records (None: all)."""
     refit_every: int = 1
     """Re-run the search every this many closed step cycles."""
+    reward_baseline: float | None = None
+    """None: a cycle's records get its reward (the paper). A rate in (0, 1]: they get the
+    reward minus the exponential moving average (at that rate) of the earlier cycles'
+    rewards, so a rule's estimate is how much better than the robot's recent gait its
+    records did (a deviation; docs/learner.md)."""
     use_roots: bool = False
     """Let the most general rules ``∀i (output(i)=y → r)`` decide while exploring too."""
     search: SearchConfig = field(default_factory=SearchConfig)
@@ -248,6 +253,8 @@ class LearnerConfig:
         check_choice(self.greedy_fallback, "greedy_fallback", GREEDY_FALLBACKS)
         check_int(self.window, "window", 1, MAX_RECORDS, none_ok=True)
         check_int(self.refit_every, "refit_every", 1)
+        check_real(self.reward_baseline, "reward_baseline", 0, 1, open_lo=True, none_ok=True)
+        _set(self, "reward_baseline", self.reward_baseline)
         for name in ("type_predicates", "use_roots", "window", "refit_every"):
             v = getattr(self, name)
             _set(self, name, bool(v) if isinstance(v, bool | np.bool_) else v)

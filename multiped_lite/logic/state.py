@@ -6,7 +6,7 @@ is restored; a bad one is a ValueError / TypeError naming it.
 
 from __future__ import annotations
 
-from multiped_lite.limits import check_int
+from multiped_lite.limits import check_int, check_real
 
 __all__ = ["ints", "rows", "require", "check_network_state"]
 
@@ -46,6 +46,7 @@ def check_network_state(state, n: int, n_levels: int, rng) -> dict:
     require(state, STATE_FIELDS)
     check_int(state["n_cycles"], "state n_cycles", 0)
     check_int(state["last_tick"], "state last_tick", 0, none_ok=True)
+    check_real(state.get("baseline"), "state baseline", none_ok=True)
     if state.get("sent") is not None:
         ints(state["sent"], "sent", n, 0, n_levels - 1)
     spans = state.get("rule_spans", {})
