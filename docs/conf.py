@@ -17,19 +17,19 @@ from pathlib import Path
 from docutils import nodes
 from sphinx import addnodes
 
-# --- the one setting to change when the repository is published --------------------------------
-# The public GitHub repository of the kit: the Binder badge, the per-notebook "open in Binder /
-# Colab" links and the repository button are made from it. Override without editing this file
-# with the environment variable MULTIPED_REPOSITORY_URL (and MULTIPED_REPOSITORY_BRANCH).
-repository_url = os.environ.get(
-    "MULTIPED_REPOSITORY_URL", "https://github.com/YOUR-ORG/multiped-lite"
-)
-repository_branch = os.environ.get("MULTIPED_REPOSITORY_BRANCH", "main")
-# ------------------------------------------------------------------------------------------------
-
 DOCS = Path(__file__).resolve().parent
 sys.path.insert(0, str(DOCS))
-from booktools import time_table  # noqa: E402  (docs/booktools.py)
+from booktools import repository, time_table  # noqa: E402  (docs/booktools.py)
+
+# --- the repository the book links to -------------------------------------------------------------
+# The public GitHub repository of the kit, from MULTIPED_REPOSITORY_URL (``none``: no links) or
+# else this checkout's ``origin`` remote when that is on GitHub; the branch from
+# MULTIPED_REPOSITORY_BRANCH (default main). With a URL the book has the Binder badge, the
+# theme's launch and repository buttons and an "open in Binder / Colab / GitHub" line on every
+# tutorial; without one it has none of them (docs/guide/running.md, "Launch links").
+repository_url, repository_branch = repository(os.environ, DOCS.parent)
+book_repository = [repository_url or "", repository_branch]  # a change rebuilds every page
+# --------------------------------------------------------------------------------------------------
 
 # A book for students leaves out the guide's answers to the open questions:
 # MULTIPED_BOOK_FOR_STUDENTS=1 python -m sphinx ... (the teacher's book has them).
@@ -71,46 +71,63 @@ html_theme = "sphinx_book_theme"
 html_title = "multiped-lite: logical-probabilistic control of a modular robot"
 html_static_path = ["_static"]
 html_last_updated_fmt = None
-html_theme_options = {
-    "repository_url": repository_url,
-    "repository_branch": repository_branch,
-    # the pages of notebooks/ sit at notebooks/ in the book and in the repository
-    "path_to_docs": "",
-    "use_repository_button": True,
-    "use_download_button": True,
-    "launch_buttons": {
-        "binderhub_url": "https://mybinder.org",
-        "colab_url": "https://colab.research.google.com",
-        "notebook_interface": "jupyterlab",
-    },
-    "show_toc_level": 2,
-}
+html_theme_options = {"use_download_button": True, "show_toc_level": 2}
+if repository_url:
+    html_theme_options |= {
+        "repository_url": repository_url,
+        "repository_branch": repository_branch,
+        # the pages of notebooks/ sit at notebooks/ in the book and in the repository
+        "path_to_docs": "",
+        "use_repository_button": True,
+        "launch_buttons": {
+            "binderhub_url": "https://mybinder.org",
+            "colab_url": "https://colab.research.google.com",
+            "notebook_interface": "jupyterlab",
+        },
+    }
+    _slug = repository_url.removeprefix("https://github.com/")
+    binder_url = f"https://mybinder.org/v2/gh/{_slug}/{repository_branch}"
+    pip_install = f'pip install "multiped-lite @ git+{repository_url}@{repository_branch}"'
+    binder_badge = (
+        f"[![launch on Binder](_static/binder-badge.svg)]({binder_url}?urlpath=lab/tree/notebooks)"
+    )
+    run_it_yourself = (
+        "press the *launch on Binder* badge above (a JupyterLab in your browser, ready in a few "
+        'minutes), use the "open in" line at the top of each tutorial, or install the kit on '
+        'your own machine (the project\'s README, "Quick start")'
+    )
+else:
+    binder_url = pip_install = binder_badge = None
+    run_it_yourself = (
+        'install the kit on your own machine (the project\'s README, "Quick start") and open '
+        "the tutorials in JupyterLab"
+    )
 
-_slug = repository_url.rstrip("/").split("github.com/")[-1]
-binder_url = f"https://mybinder.org/v2/gh/{_slug}/{repository_branch}"
 myst_substitutions = {
-    "binder_badge": f"[![launch on Binder](_static/binder-badge.svg)]({binder_url}"
-    "?urlpath=lab/tree/notebooks)",
-    "repository_url": repository_url,
-    "pip_install": f'pip install "multiped-lite @ git+{repository_url}@{repository_branch}"',
+    "binder_badge": binder_badge or "",
+    "run_it_yourself": run_it_yourself,
     "student_times": time_table(DOCS / "notebooks"),
 }
 
 
 def open_links(docname: str) -> dict[str, str]:
-    """Where a tutorial page's notebook opens: Binder (JupyterLab), Colab, the raw file."""
+    """Where a tutorial page's notebook opens: Binder (JupyterLab), Colab, the raw file (only
+    when the book has a repository URL)."""
+    if not repository_url:
+        raise ValueError("the book has no repository URL, so no notebook opens anywhere")
     path = f"{docname}.ipynb"
     return {
         "Binder": f"{binder_url}?urlpath=lab/tree/{path}",
         "Colab": f"https://colab.research.google.com/github/{_slug}/blob/{repository_branch}/{path}",
-        "GitHub": f"{repository_url.rstrip('/')}/blob/{repository_branch}/{path}",
+        "GitHub": f"{repository_url}/blob/{repository_branch}/{path}",
     }
 
 
 def add_open_in_line(app, doctree) -> None:
-    """Put "Open this notebook in Binder · Colab · GitHub" under a tutorial's title."""
+    """Put "Open this notebook in Binder · Colab · GitHub" under a tutorial's title (a book
+    without a repository URL has no such line)."""
     docname = app.env.docname
-    if not docname.startswith("notebooks/"):
+    if not docname.startswith("notebooks/") or not repository_url:
         return
     line = nodes.paragraph(classes=["open-in"])
     line += nodes.Text("Run this notebook yourself: ")
@@ -119,7 +136,7 @@ def add_open_in_line(app, doctree) -> None:
             line += nodes.Text(" · ")
         line += nodes.reference("", f"open in {name}", refuri=url, classes=[f"open-in-{name}"])
     line += nodes.Text(" (Colab has no multiped-lite: run ")
-    line += nodes.literal(text=f"!{myst_substitutions['pip_install']}")
+    line += nodes.literal(text=f"!{pip_install}")
     line += nodes.Text(" in a first cell there).")
     section = next(iter(doctree.findall(nodes.section)), None)
     if section is None:
@@ -142,7 +159,8 @@ def repository_file(app, target: str) -> str | None:
 
 
 def link_repository_files(app, doctree) -> None:
-    """Links to repository files outside the book point to the file in the repository."""
+    """Links to repository files outside the book point to the file in the repository (in a
+    book without a repository URL they become text naming the file)."""
     for node in list(doctree.findall(addnodes.pending_xref)):
         if node.get("reftype") != "myst" or node.get("refdomain") != "doc":
             continue
@@ -154,7 +172,15 @@ def link_repository_files(app, doctree) -> None:
         path = repository_file(app, node["reftarget"])
         if path is None:
             continue  # left to MyST, which reports the broken link
-        url = f"{repository_url.rstrip('/')}/blob/{repository_branch}/{path}"
+        if not repository_url:  # no repository to link to: name the file instead
+            text = nodes.inline("", "", *node.children, classes=["repository-file"])
+            if path not in node.astext():
+                text += nodes.Text(" (")
+                text += nodes.literal(text=path)
+                text += nodes.Text(" in the repository)")
+            node.replace_self(text)
+            continue
+        url = f"{repository_url}/blob/{repository_branch}/{path}"
         if node.get("reftargetid"):
             url += f"#{node['reftargetid']}"
         ref = nodes.reference("", "", *node.children, refuri=url, classes=["repository-file"])
@@ -162,6 +188,7 @@ def link_repository_files(app, doctree) -> None:
 
 
 def setup(app):
+    app.add_config_value("book_repository", ["", "main"], "env", types=[list])
     app.connect("doctree-read", add_open_in_line)
     app.connect("doctree-read", link_repository_files)
     return {"parallel_read_safe": True}

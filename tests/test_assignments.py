@@ -21,21 +21,13 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from course_tools import ASSIGNMENTS, BEGIN, COURSE, END, solution_lines
+from course_tools import nbgrader_meta as _nbgrader
+from course_tools import source_notebook as _source
 
 pytest.importorskip("nbgrader", reason="the course needs nbgrader (requirements-dev.txt)")
 
-COURSE = Path(__file__).resolve().parents[1] / "course"
-ASSIGNMENTS = sorted(p.name for p in (COURSE / "source").iterdir() if p.is_dir())
-MARKERS = ("### BEGIN SOLUTION", "### END SOLUTION", "### BEGIN HIDDEN TESTS", "### END HIDDEN")
-
-
-def _nbgrader(cell) -> dict:
-    return cell.metadata.get("nbgrader", {})
-
-
-def _source(assignment: str) -> nbformat.NotebookNode:
-    return nbformat.read(COURSE / "source" / assignment / f"{assignment}.ipynb", as_version=4)
-
+MARKERS = (*BEGIN, *END)
 
 STUDENTS = ("solutions", "blank")  # who submits the source notebook, who the release
 
@@ -184,29 +176,10 @@ def test_released_student_version_fails_every_autograder_test(graded, name):
     assert not passed, f"these tests give points without any work: {passed}"
 
 
-def _solution_lines(nb) -> tuple[set[str], str]:
-    """The lines inside solution and hidden-test regions, and the text outside them."""
-    inside, outside = set(), []
-    for cell in nb.cells:
-        meta = _nbgrader(cell)
-        region = False
-        for line in cell.source.splitlines():
-            text = line.strip()
-            if text in ("### BEGIN SOLUTION", "### BEGIN HIDDEN TESTS"):
-                region = True
-            elif text in ("### END SOLUTION", "### END HIDDEN TESTS"):
-                region = False
-            elif region and (meta.get("solution") or meta.get("grade")):
-                inside.add(text)
-            else:
-                outside.append(line)
-    return inside, "\n".join(outside)
-
-
 @pytest.mark.parametrize("name", ASSIGNMENTS)
 def test_release_contains_no_solution_text(graded, name):
     release = graded["blank"][name]["release"]
-    inside, outside = _solution_lines(_source(name))
+    inside, outside = solution_lines(_source(name))
     assert len(inside) > 10
     text = "\n".join(c.source for c in nbformat.reads(release, as_version=4).cells)
     for marker in MARKERS:
