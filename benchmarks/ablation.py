@@ -68,6 +68,11 @@ ABLATIONS: dict[str, tuple[dict, dict]] = {
     "variants by type or module": ({}, {"variant_scope": "both"}),
     "variants by module only": ({}, {"variant_scope": "module"}),
     "variants by type or module + hold 8": ({}, {"variant_scope": "both", "gait_hold": 8}),
+    "rewards above the recent mean (reward_baseline 0.1)": ({}, {"reward_baseline": 0.1}),
+    "reward_baseline 0.1 + variants by type or module": (
+        {},
+        {"reward_baseline": 0.1, "variant_scope": "both"},
+    ),
 }
 
 

@@ -93,6 +93,19 @@ TABLES = (
         "python benchmarks/spi_planted.py",
     ),
     Table(
+        "ppo.md",
+        "PPO (stable-baselines3), the deep-RL baseline",
+        "python benchmarks/ppo.py --sim lite --seeds 10 --budget 30000 --marks 1500,3000,30000",
+        "3D rows: --sim bullet --seeds 3 --budget 6000 --marks 1500,3000,6000",
+    ),
+    Table(
+        "learner-500.md",
+        "The learner on evaluation seeds 500-509: rewards above the recent mean (issue 17)",
+        "python benchmarks/ablation.py --first-seed 500 --seeds 10 --only 'kit|variants by type "
+        "or module|rewards above the recent mean (reward_baseline 0.1)|reward_baseline 0.1 + "
+        "variants by type or module' --out benchmarks/results/learner-500.json",
+    ),
+    Table(
         "oracles.md",
         "The oracles: best gait of the policy class, type-shared ceilings, the walk",
         "python benchmarks/oracle_search.py report",

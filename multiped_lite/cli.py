@@ -113,7 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-gif", action="store_true", help="skip the animation")
     b = sub.add_parser("benchmark", help="methods x seeds x robots, in parallel")
     b.add_argument("--sims", default="lite", help="comma-separated: lite,bullet")
-    b.add_argument("--methods", help="comma-separated methods (default: all of them)")
+    b.add_argument(
+        "--methods",
+        help="comma-separated methods (default: all but ppo, which needs the extra [rl])",
+    )
     b.add_argument("--patterns", default="SLSLSL", help="comma-separated robots")
     b.add_argument("--seeds", type=_positive_int, default=10, help="seeds per method and robot")
     b.add_argument("--ticks", type=_positive_int, default=1500, help="SPI's training ticks")
@@ -351,9 +354,9 @@ BENCHMARK_FLAGS = {
 def _plan(args: argparse.Namespace):
     """The `BenchmarkPlan` of benchmark's flags, every value checked and named by its flag."""
     from multiped_lite.env import SIMULATORS
-    from multiped_lite.experiments.plan import METHODS, BenchmarkPlan
+    from multiped_lite.experiments.plan import DEFAULT_METHODS, METHODS, BenchmarkPlan
 
-    given = ",".join(METHODS) if args.methods is None else args.methods
+    given = ",".join(DEFAULT_METHODS) if args.methods is None else args.methods
     return BenchmarkPlan.checked(
         BENCHMARK_FLAGS,
         sims=_names(args.sims, "--sims", SIMULATORS),

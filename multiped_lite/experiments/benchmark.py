@@ -1,7 +1,7 @@
 """Methods × seeds × robots under one tick-budget accounting, fanned out to an executor.
 
 Every simulated control tick a learner uses counts: the online learners (SPI, Q-learning,
-hill climbing, random) use one per training tick; the evolution strategy uses every tick of
+hill climbing, random, PPO) use one per training tick; the evolution strategy uses every tick of
 every evaluation of every population member. The greedy speed of each learner is measured
 on a separate copy of the robot every `eval_every` ticks (measuring is free for all of
 them). The runs are a :class:`~multiped_lite.experiments.plan.BenchmarkPlan`, checked when
@@ -70,6 +70,10 @@ def _random_curve(exp: Experiment, res) -> list[tuple[int, float]]:
     return [(t, float((f[t] - f[t - every]) / scale)) for t in _marks(exp)]
 
 
+_ONLINE = ("q-independent", "q-joint", "hillclimb", "random", "ppo")
+"""The baselines that learn online through `train` (a controller of `_learner`)."""
+
+
 def _learner(method: str, exp: Experiment):
     """The baseline controller of `method` (None for SPI: the experiment's own network)."""
     spec, seed = exp.spec, exp.seed
@@ -81,6 +85,10 @@ def _learner(method: str, exp: Experiment):
         from multiped_lite.baselines.hillclimb import HillClimb
 
         return HillClimb(spec.pattern, spec.n_levels, random_state=seed)
+    if method == "ppo":
+        from multiped_lite.baselines.ppo import PPOLearner
+
+        return PPOLearner(spec.pattern, spec.n_levels, random_state=seed)
     if method == "random":
         from multiped_lite.baselines.simple import RandomPolicy
 
@@ -114,7 +122,7 @@ def run_one(method: str, experiment: Experiment, oracle_bl_per_s: float | None =
         raise ValueError(f"unknown method {method!r}: use one of {', '.join(METHODS)}")
     t0 = time.perf_counter()
     controller = res = None
-    if method in SPI_PRESETS or method in ("q-independent", "q-joint", "hillclimb", "random"):
+    if method in SPI_PRESETS or method in _ONLINE:
         controller, res = train_run(experiment, _learner(method, experiment))
         curve = _random_curve(experiment, res) if method == "random" else res.greedy
     else:

@@ -25,8 +25,10 @@ from multiped_lite.config import KIT, PAPER, SIMULATORS, EnvConfig, Experiment
 from multiped_lite.limits import check_int, check_ticks
 
 __all__ = [
+    "DEFAULT_METHODS",
     "MAX_BENCHMARK_SEEDS",
     "METHODS",
+    "OPTIONAL_METHODS",
     "SPI_PRESETS",
     "BenchmarkPlan",
     "budget_of",
@@ -42,8 +44,16 @@ METHODS = (
     "hillclimb",
     "random",
     "walk",
+    "ppo",
 )
-"""The methods a benchmark runs: SPI (kit and paper presets) and the baselines."""
+"""The methods a benchmark runs: SPI (kit and paper presets) and the baselines ("ppo":
+stable-baselines3's PPO, the optional extra ``pip install '.[rl]'``)."""
+
+OPTIONAL_METHODS = ("ppo",)
+"""The methods that need an optional extra (not in a plan's default methods)."""
+
+DEFAULT_METHODS = tuple(m for m in METHODS if m not in OPTIONAL_METHODS)
+"""A plan's methods when none are given: every method that needs no optional extra."""
 
 SPI_PRESETS = {"spi": KIT, "spi-paper": PAPER}
 """The experiment each SPI method starts from; every other method (a baseline) uses the
@@ -109,6 +119,21 @@ def _skipped(methods, patterns) -> list[str]:
     ]
 
 
+def _require_rl_extra() -> None:
+    """An ImportError naming the extra if the PPO baseline's packages are not installed
+    (found without importing them: a plan is checked before any run)."""
+    from importlib.util import find_spec
+
+    missing = [m for m in ("stable_baselines3", "torch") if find_spec(m) is None]
+    if missing:
+        from multiped_lite.baselines.ppo import RL_EXTRA
+
+        raise ImportError(
+            f"method 'ppo' needs stable-baselines3 and torch ({', '.join(missing)} not "
+            f"installed): {RL_EXTRA}"
+        )
+
+
 def _checked(fields: dict, labels: Mapping[str, str]) -> dict:
     """The plan's `fields` checked and normalised; an error names a value by its label."""
     name = {k: labels.get(k, k) for k in fields}
@@ -125,6 +150,8 @@ def _checked(fields: dict, labels: Mapping[str, str]) -> dict:
         budget = f"{name['ticks']} {ticks} x {name['baseline_factor']} {factor}"
         check_ticks(ticks * factor, longest, budget)
     out["eval_every"] = check_int(fields["eval_every"], name["eval_every"], 1)
+    if "ppo" in out["methods"]:
+        _require_rl_extra()
     skipped = _skipped(out["methods"], out["patterns"])
     if out["methods"] == ("q-joint",) and len(skipped) == len(out["patterns"]):
         raise ValueError(f"nothing to run: {'; '.join(skipped)}")
@@ -137,8 +164,8 @@ class BenchmarkPlan:
 
     sims: tuple[str, ...] = ("lite",)
     """The simulators (``"lite"``, ``"bullet"``)."""
-    methods: tuple[str, ...] = METHODS
-    """The methods (:data:`METHODS`)."""
+    methods: tuple[str, ...] = DEFAULT_METHODS
+    """The methods (of :data:`METHODS`; default :data:`DEFAULT_METHODS`, all but "ppo")."""
     patterns: tuple[str, ...] = ("SLSLSL",)
     """The robots, one pattern of S and L modules each."""
     seeds: int = 10

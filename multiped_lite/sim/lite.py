@@ -154,6 +154,7 @@ class LiteSimulator(Simulator):
         The model has no randomness: `seed` is accepted for the protocol.
         """
         self.check_open()
+        self._tear_down()
         s = self.spec
         n = s.n_modules
         space = pymunk.Space()
@@ -582,6 +583,18 @@ class LiteSimulator(Simulator):
         width, height = check_image_size((width, height), "render (width, height)")
         return render_lite(self.snapshot(), self.spec, width, height)
 
+    def _tear_down(self) -> None:
+        """Empty the old Space before it is dropped: left to the garbage collector, a Space
+        and its bodies may be freed in either order, and chipmunk then reads freed memory
+        (a segfault seen with torch loaded, `tests/test_ppo.py`)."""
+        old = self.space
+        if old is not None:
+            old.remove(*old.constraints)
+            old.remove(*old.shapes)
+            old.remove(*old.bodies)
+            self.space = None
+
     def close(self) -> None:
         super().close()
+        self._tear_down()
         self._plans.clear()
