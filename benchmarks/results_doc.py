@@ -93,6 +93,16 @@ TABLES = (
         "python benchmarks/spi_planted.py",
     ),
     Table(
+        "agreement.md",
+        "Agreement of the lite model with the 3D reference (issue 15, part 3)",
+        "python benchmarks/agreement.py --jobs 1 --skip-search bullet:SLSLSLSL",
+    ),
+    Table(
+        "agreement-quick.md",
+        "Agreement, the quick slice",
+        "python benchmarks/agreement.py --quick",
+    ),
+    Table(
         "ppo.md",
         "PPO (stable-baselines3), the deep-RL baseline",
         "python benchmarks/ppo.py --sim lite --seeds 10 --budget 30000 --marks 1500,3000,30000",

@@ -1,19 +1,43 @@
-"""The lite model against the 3D reference (PyBullet) on a set of open-loop gait tables.
+"""The lite model against the 3D reference (PyBullet).
 
-The set: the named gaits, amplitude variants that use the middle levels, phase-shifted
-gaits (L column shifted against the S column), and random S/L gaits from a fixed seed. Each
-runs 20 cycles on both models, for the default robot and for SLSLSLSL; every gait is
-computed once per session (module-scoped fixture).
+Two sets. The 17 listed open-loop gait tables (`gait_set`: the named gaits, amplitude
+variants that use the middle levels, phase-shifted gaits, random S/L gaits from a fixed
+seed) run 20 cycles on both models, for the default robot and for SLSLSLSL. The CI slice of
+issue 15's agreement set (``benchmarks/agreement.py``, plan `CI`) on the default robot: the
+stored tops (each model's shipped or cached oracle file: its gait and candidates), the
+type-shared ceilings, 20 random policies of the class and the listed gaits, measured as the
+oracle measures and checked against the issue's targets. Each set is measured once per
+session (module-scoped fixtures).
 """
 
 from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.stats import spearmanr
 
 from multiped_lite import RobotSpec, make_env
-from multiped_lite.gaits import GAITS, Gait, play
+from multiped_lite.gaits import play
+
+
+def _load_agreement():
+    """``benchmarks/agreement.py``, the agreement set and its targets."""
+    name = "benchmarks_agreement"
+    if name not in sys.modules:
+        path = Path(__file__).resolve().parents[1] / "benchmarks" / "agreement.py"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module  # (dataclasses look their module up there)
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+agreement = _load_agreement()
+gait_set = agreement.gait_set  # the 17 listed gaits
 
 CYCLES = 20
 ROBOTS = ("SLSLSL", "SLSLSLSL")
@@ -23,31 +47,6 @@ STILL_BL = 0.005
 # forward gaits are differences of +-25 mm strokes and get an absolute bound instead
 FORWARD_BL = 0.01
 ABS_TOL_BL = 0.005
-
-
-def gait_set() -> list[Gait]:
-    """The reference set of open-loop gaits (17 of them)."""
-    gaits = [GAITS[k] for k in ("walk", "sweep-no-lift", "reversed", "stand")]
-    gaits += [
-        # amplitude variants, middle levels
-        Gait("walk-mid-lift", s=(0, 0.5, 0.5, 0), l=(1, 1, 0, 0)),  # S mid: no lift
-        Gait("walk-half-back", s=(0, 1, 1, 0), l=(1, 1, 0.5, 0.5)),
-        Gait("walk-half-front", s=(0, 1, 1, 0), l=(0.5, 0.5, 0, 0)),
-        Gait("walk-mid-push", s=(0.5, 1, 1, 0.5), l=(1, 1, 0, 0)),
-        Gait("reversed-mid", s=(0, 1, 1, 0), l=(0.5, 0.5, 1, 1)),
-        # two-tick gaits: S and L move together (DESIGN §3's best learned gait first)
-        Gait("two-tick", s=(0.5, 1), l=(1, 0)),
-        Gait("two-tick-up", s=(0, 1), l=(1, 0)),
-        # phase shifts of the walk's L column against its S column
-        Gait("walk-l-early", s=(0, 1, 1, 0), l=(1, 0, 0, 1)),
-        Gait("walk-l-late", s=(0, 1, 1, 0), l=(0, 1, 1, 0)),
-    ]
-    rng = np.random.default_rng(2024)
-    for k in range(4):
-        s = tuple(float(v) for v in rng.choice([0.0, 0.5, 1.0], 4))
-        lv = tuple(float(v) for v in rng.choice([0.0, 0.5, 1.0], 4))
-        gaits.append(Gait(f"random-{k}", s=s, l=lv))
-    return gaits
 
 
 def _run(sim: str, pattern: str) -> dict[str, dict]:
@@ -137,16 +136,121 @@ def test_fastest_lite_gait_transfers(results):
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: the lite oracle's 2-tick per-module gait walks 0.149 BL/s on lite but "
-    "0.094 in PyBullet (58% apart); the agreement set above holds, this gait does not",
-)
-def test_the_lite_oracle_gait_agrees_with_3d():
-    from multiped_lite.policy import TablePolicy, evaluate
+# --- the CI slice of issue 15's agreement set (benchmarks/agreement.py, plan CI) -----------
+ISSUE = "issue 15 part 3: lite model not fixed yet"
 
-    gait = np.array([[1, 2, 0, 2, 2, 0], [2, 0, 0, 0, 0, 2]])  # lite oracle, default robot
-    pi = TablePolicy.from_gait(gait, 3)
-    lite = evaluate(make_env("lite"), pi).bl_per_s
-    bullet = evaluate(make_env("bullet"), pi).bl_per_s
-    assert bullet > 0 and abs(lite - bullet) <= 0.25 * bullet, (lite, bullet)
+
+@pytest.fixture(scope="module")
+def ci():
+    """The CI slice on the default robot (58 gaits), measured on both models."""
+    return agreement.run(agreement.CI, jobs=1, progress=False)
+
+
+def _target(doc: dict, start: str) -> dict:
+    return next(t for t in doc["targets"] if t["target"].startswith(start))
+
+
+def _oracles(doc: dict) -> dict:
+    """Both oracles of the default robot, or a failure naming the missing one (not an
+    xfail: `raises=AssertionError` below lets this through as a failure)."""
+    info = doc["robots"]["SLSLSL"]
+    if set(info["oracle"]) != set(agreement.SIMS):
+        pytest.fail(
+            "an oracle of SLSLSL is not shipped or cached with the current search settings: "
+            + "; ".join(info["notes"])
+            + " (python benchmarks/oracle_search.py search --only SLSLSL ships it)"
+        )
+    return info["oracle"]
+
+
+def test_ci_slice_holds_the_tops_ceilings_random_and_listed_gaits(ci):
+    _oracles(ci)
+    names = [n for c in ci["cases"] for n in c["names"]]
+    for group in ("lite top", "3D top"):
+        tops = [n for n in names if n.startswith(f"{group}: ")]
+        assert f"{group}: oracle" in tops and len(tops) >= 6, (group, tops)
+    ceilings = {n for n in names if n.startswith("ceiling: ")}
+    assert ceilings == {
+        f"ceiling: {m} type-shared{extra}"
+        for m in ("lite", "3D")
+        for extra in ("", ", module 1 in S")
+    }, ceilings
+    assert sum(n.startswith("random: ") for n in names) == agreement.CI_RANDOM
+    assert sum(n.startswith("listed: ") for n in names) == len(gait_set()) == 17
+    assert all(c["lite_bl_per_s"] is not None and c["bullet_bl_per_s"] is not None
+               for c in ci["cases"])  # fmt: skip
+
+
+def test_ci_stored_speeds_are_reproduced(ci):
+    # every stored top and ceiling walks at its stored speed on the model that stored it
+    assert ci["stored_mismatch_bl_per_s"] <= 1e-9, ci["stored_mismatch_bl_per_s"]
+
+
+def test_random_policies_are_of_the_class_and_seeded():
+    a, b = agreement.random_gaits("SLSLSL", 5), agreement.random_gaits("SLSLSL", 5)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert len({str(x.tolist()) for x in a}) == 5
+    for g in a:
+        agreement.TablePolicy.from_gait(g, 3)  # raises outside the class
+        assert 2 <= len(g) <= agreement.RANDOM_MAX_PERIOD
+
+
+def test_targets_judge_a_planted_set():
+    # two fast gaits, one 30% overrated; a sign flip; the oracles two different gaits
+    cases = agreement.CaseSet()
+    planted = [([[0], [2]], 0.10, 0.10), ([[1], [2]], 0.13, 0.10), ([[2], [0]], 0.01, -0.02)]
+    for gait, lite, bullet in planted:
+        cases.add("L", "planted", str(gait), gait).speed.update(lite=lite, bullet=bullet)
+    robots = {"L": {"oracle": {"lite": {"gait": [[1], [2]], "bl_per_s": 0.13},
+                               "bullet": {"gait": [[0], [2]], "bl_per_s": 0.10}},
+                    "notes": []}}  # fmt: skip
+    t = {x["target"].split(" ")[0]: x for x in agreement.targets(cases, robots)}
+    assert (t["every"]["met"], t["every"]["within"], t["every"]["n"]) == (False, 1, 2)
+    assert t["every"]["worst_relative"] == pytest.approx(0.3)
+    assert (t["sign"]["met"], t["sign"]["disagreements"]) == (False, 1)
+    transfer, oracles = agreement.oracle_targets(cases, robots)
+    assert transfer["met"] and transfer["fraction"] == pytest.approx(1.0)
+    assert not oracles["met"] and oracles["gap"]["lite"] == pytest.approx(0.3 / 1.3)
+
+
+def _xfail(measured: str):
+    """Not met today (`measured`): a strict xfail, so CI fails the day it passes. A missing
+    oracle is a failure (`pytest.fail`), not an expected one."""
+    return pytest.mark.xfail(strict=True, raises=AssertionError, reason=f"{measured}; {ISSUE}")
+
+
+@pytest.mark.parametrize(
+    ("target", "needs_oracles"),
+    [
+        pytest.param(
+            "every gait faster",
+            True,
+            marks=_xfail("measured 20/29 fast gaits within +-20% (lite oracle gait +58%)"),
+            id="fast-gaits-within-20-percent",
+        ),
+        pytest.param("Spearman", False, id="spearman-at-least-0.9"),
+        pytest.param(
+            "sign agreement",
+            False,
+            marks=_xfail("measured 7 of 58 gaits disagree in sign (random policies near 0)"),
+            id="signs-agree",
+        ),
+        pytest.param(
+            "SLSLSL: the lite oracle's gait",
+            True,
+            marks=_xfail("measured 81% (0.0943 of 0.1159 BL/s in 3D)"),
+            id="lite-oracle-gait-90-percent-of-3d-oracle",
+        ),
+        pytest.param(
+            "SLSLSL: the two oracles",
+            True,
+            marks=_xfail("measured 14% apart on lite, 19% in 3D"),
+            id="oracles-within-5-percent",
+        ),
+    ],
+)
+def test_ci_target(ci, target, needs_oracles):
+    if needs_oracles:
+        _oracles(ci)
+    t = _target(ci, target)
+    assert t["met"], f"{t['target']}: {t['value']}; {t['detail']}"
