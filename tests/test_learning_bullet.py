@@ -1,6 +1,7 @@
-"""Learning on the 3D reference model: a short fixed-seed run walks, and its rule base is
-ordered as in the paper (rules pooled over modules before the narrower rules refining them),
-every narrower rule being true of the module or type it names.
+"""Learning on the 3D reference model: a short fixed-seed run walks, its rule base is ordered
+as in the paper (rules pooled over modules before the narrower rules refining them), every
+narrower rule being true of the module or type it names, and rules specific to one module
+decide outputs of its greedy gait on the healthy robot.
 
 A fixed-seed regression check, not a learning result: on other seeds the same budget often
 ends lower (benchmarks/results has the figures over seeds)."""
@@ -20,8 +21,8 @@ SPEC = RobotSpec()
 
 @pytest.fixture(scope="module")
 def run():
-    # gait variants per type and per single module: module-specific rules can appear
-    env, net = build(KIT.replace(sim="bullet", learner={"variant_scope": "both"}))
+    # gait variants played by one module alone: module-specific rules can appear
+    env, net = build(KIT.replace(sim="bullet", learner={"variant_scope": "module"}))
     res = train(env, net, 1000, seed=0, eval_every=100)
     env.close()
     return net, res
@@ -72,3 +73,21 @@ def test_pooled_rules_come_before_the_narrower_rules_refining_them(run):
         assert len(rewards) == r.n_records
         assert np.mean(rewards) == pytest.approx(r.estimate)
         assert r.estimate > parent.estimate and r.estimate > pooled.estimate
+
+
+def test_module_rules_decide_in_the_greedy_gait_of_the_healthy_robot(run):
+    """The step SPI is named for, on the healthy 3D robot: rules that name one module
+    (``i=j``) decide outputs of the final greedy gait, each deciding only its module."""
+    from multiped_lite.experiments.core import deciding_rules, env_of, greedy_speed
+
+    net, _ = run
+    env = env_of(KIT.replace(sim="bullet"))
+    speed, phases = greedy_speed(env, net)
+    env.close()
+    assert len(phases) == speed.period
+    deciding = deciding_rules(net, phases)
+    assert deciding["module"], ("no module rule decides the greedy gait", deciding)
+    for entry in deciding["module"]:
+        j = int(entry["scope"].split()[1])
+        assert {module for _, module in entry["cells"]} == {j}, entry
+        assert f"i={j}" in entry["rule"]
