@@ -116,6 +116,13 @@ TABLES = (
         "variants by type or module' --out benchmarks/results/learner-500.json",
     ),
     Table(
+        "learner-500-bullet.md",
+        "The learner on evaluation seeds 500-504 in 3D: rewards above the recent mean",
+        "python benchmarks/ablation.py --sim bullet --first-seed 500 --seeds 5 --only "
+        "'kit|rewards above the recent mean (reward_baseline 0.1)' "
+        "--out benchmarks/results/learner-500-bullet.json",
+    ),
+    Table(
         "oracles.md",
         "The oracles: best gait of the policy class, type-shared ceilings, the walk",
         "python benchmarks/oracle_search.py report",
