@@ -72,14 +72,15 @@ def test_a_shipped_oracle_still_plays_at_its_stored_speed(sim):
     assert v == pytest.approx(doc["bl_per_s"], rel=1e-9, abs=1e-12), path.name
 
 
-def test_a_cheap_shipped_search_is_found_again(tmp_path, monkeypatch):
-    """The notebooks' lite oracle (module-1 cycles of up to 2 ticks), searched afresh."""
+def test_a_cheap_shipped_search_is_found_again(tmp_path, monkeypatch, same_numbers):
+    """The notebooks' lite oracle (module-1 cycles of up to 2 ticks), searched afresh: the
+    same gaits, speeds equal up to the last bits (another processor may round them)."""
     path = om.SHIPPED_DIR / om.oracle_file_name(
         "lite", RobotSpec(), om.full_settings("lite", {"max_period": 2}), []
     )
     again = om.oracle("lite", RobotSpec(), cache=False, progress=False, max_period=2)
     again.settings = om._stored_settings("lite", again.settings, [])
-    assert again.to_dict() == json.loads(path.read_text())
+    same_numbers(again.to_dict(), json.loads(path.read_text()))
 
 
 TINY = RobotSpec(pattern="SL", n_levels=2)
