@@ -25,17 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-FACTOR = 20  # the plan's default baseline factor: PPO's budget is plan ticks x 20
+from multiped_lite.experiments.benchmark import value_at
+from multiped_lite.experiments.plan import BenchmarkPlan
+
+FACTOR = BenchmarkPlan.baseline_factor  # the plan's default: PPO's budget is plan ticks x it
 OUT = Path(__file__).resolve().parent / "results" / "ppo"
-
-
-def value_at(curve, tick: int) -> float:
-    """The greedy speed measured at the last check <= tick (nan before the first)."""
-    v = float("nan")
-    for t, x in curve:
-        if t <= tick:
-            v = float("nan") if x is None else x
-    return v
 
 
 def stats(values: list[float]) -> dict:
@@ -87,7 +81,6 @@ def main(argv=None) -> int:
 
     from multiped_lite.baselines.oracle import oracle
     from multiped_lite.experiments.benchmark import run_one
-    from multiped_lite.experiments.plan import BenchmarkPlan
     from multiped_lite.robot import RobotSpec
 
     plan = BenchmarkPlan(

@@ -16,6 +16,24 @@ def _drive(net, env, obs, ticks):
     return np.array(acts), obs
 
 
+@pytest.fixture(scope="module")
+def toy_net():
+    """Notebook 05's toy network (exploration per neuron, 400 ticks): module rules decide."""
+    from multiped_lite.logic import LogicNetwork, toys
+
+    env = toys.PhaseToy(random_state=0)
+    net = LogicNetwork(
+        env.pattern,
+        env.n_levels,
+        input_sizes=env.input_sizes,
+        exploration="neuron",
+        epsilon=0.1,
+        random_state=0,
+    )
+    toys.run(net, env, 400, eval_every=50)
+    return net
+
+
 @pytest.fixture
 def drive():
     """:func:`_drive`, the online loop continued from a given input and tick range."""

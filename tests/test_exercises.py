@@ -15,12 +15,10 @@ from multiped_lite.exercises import EXERCISES, check, normalize_formula, verdict
 from multiped_lite.logic import (
     Experience,
     InputPredicate,
-    LogicNetwork,
     NeuronPredicate,
     OutputPredicate,
     SPISearch,
     Vocabulary,
-    toys,
 )
 from multiped_lite.logic.synthetic import planted_experience
 
@@ -52,22 +50,6 @@ def random_exp():
             c = info["cycle"]
             exp.assign_reward(c["first_tick"], c["last_tick"], c["r"])
     return exp
-
-
-@pytest.fixture(scope="module")
-def toy_net():
-    """Notebook 05's toy network (exploration per neuron, 400 ticks)."""
-    env = toys.PhaseToy(random_state=0)
-    net = LogicNetwork(
-        env.pattern,
-        env.n_levels,
-        input_sizes=env.input_sizes,
-        exploration="neuron",
-        epsilon=0.1,
-        random_state=0,
-    )
-    toys.run(net, env, 400, eval_every=50)
-    return net
 
 
 @pytest.fixture(scope="module")

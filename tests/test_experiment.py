@@ -55,23 +55,13 @@ def test_reproduce_writes_every_artefact(tmp_path):
     assert [t for t, _ in saved["greedy_curve"]] == [50, 100, 150]
 
 
-def test_deciding_rules_are_those_module_view_marks():
+def test_deciding_rules_are_those_module_view_marks(toy_net):
     """On the phase toy module rules decide; `deciding_rules` names each with the cells it
     decides, exactly the cells `ModuleView` marks by that rule."""
     from multiped_lite.experiments.core import deciding_rules
-    from multiped_lite.logic import LogicNetwork, toys
     from multiped_lite.widgets import ModuleView
 
-    env = toys.PhaseToy(random_state=0)
-    net = LogicNetwork(
-        env.pattern,
-        env.n_levels,
-        input_sizes=env.input_sizes,
-        exploration="neuron",
-        epsilon=0.1,
-        random_state=0,
-    )
-    toys.run(net, env, 400, eval_every=100)
+    net = toy_net
     got = deciding_rules(net, [(0,), (1,)])
     assert got["module"], "the toy's module rules decide"
     cells = ModuleView(net).cells()

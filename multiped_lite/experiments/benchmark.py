@@ -40,6 +40,7 @@ __all__ = [
     "run_benchmark",
     "run_one",
     "summarize",
+    "value_at",
 ]
 
 ARTEFACTS = ("benchmark.json", "benchmark.md", "benchmark.png")
@@ -279,7 +280,7 @@ def _group_summary(key: tuple, rs: list[dict], spi_ticks: int) -> dict:
     sim, pattern, method = key
     o = rs[0]["oracle_bl_per_s"]
     final = np.array([r["fraction_of_oracle"] for r in rs], dtype=float)
-    at = np.array([_value_at(r["greedy_curve"], spi_ticks) / o for r in rs], dtype=float)
+    at = np.array([value_at(r["greedy_curve"], spi_ticks) / o for r in rs], dtype=float)
     reach = [r["ticks_to_85pct"] for r in rs if r["ticks_to_85pct"] is not None]
     return {
         "sim": sim,
@@ -296,7 +297,9 @@ def _group_summary(key: tuple, rs: list[dict], spi_ticks: int) -> dict:
     }
 
 
-def _value_at(curve, tick) -> float:
+def value_at(curve, tick: int) -> float:
+    """The greedy speed measured at the last check <= `tick` of `curve` (nan before the
+    first, or where that check has no speed)."""
     v = float("nan")
     for t, x in curve:
         if t <= tick:
