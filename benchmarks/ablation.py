@@ -28,8 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from multiped_lite.config import KIT, PAPER, Experiment
+from multiped_lite.env import make_env
 from multiped_lite.experiments import executor, train_run
 from multiped_lite.files import write_text
+from multiped_lite.gaits import gait_table
+from multiped_lite.policy import TablePolicy, evaluate
 from multiped_lite.robot import RobotSpec
 
 REMOVED_ROWS = (
@@ -96,8 +99,21 @@ def run(name: str, experiment: Experiment, oracle_v: float) -> dict:
     }
 
 
-def table_row(name: str, rows: list[dict]) -> dict:
-    """The medians and spread of ablation `name` over its seeds."""
+def walk_fraction(sim: str, pattern: str, oracle_v: float) -> float:
+    """The hand-written walk's steady speed (`policy.evaluate`) as a fraction of the oracle."""
+    spec = RobotSpec(pattern=pattern)
+    env = make_env(sim, spec=spec)
+    try:
+        walk = TablePolicy.from_gait(gait_table("walk", spec), spec.n_levels)
+        return evaluate(env, walk).bl_per_s / oracle_v
+    finally:
+        env.close()
+
+
+def table_row(name: str, rows: list[dict], walk: float) -> dict:
+    """The medians and spread of ablation `name` over its seeds; the seeds at the walk
+    (within 1% of its fraction `walk`: the greedy check measures a gait slightly
+    differently) and below half of it."""
     rs = [r for r in rows if r["variant"] == name]
     f = np.array([r["fraction"] for r in rs])
     reach = [r["ticks_to_85pct"] for r in rs if r["ticks_to_85pct"] is not None]
@@ -106,6 +122,8 @@ def table_row(name: str, rows: list[dict]) -> dict:
         "median_fraction": float(np.median(f)),
         "q25": float(np.percentile(f, 25)),
         "q75": float(np.percentile(f, 75)),
+        "seeds_at_walk": int(np.sum(f >= 0.99 * walk)),
+        "seeds_below_half_walk": int(np.sum(f < 0.5 * walk)),
         "seeds_at_85pct": len(reach),
         "seeds": len(rs),
         "median_ticks_to_85pct": float(np.median(reach)) if reach else None,
@@ -147,7 +165,8 @@ def main(argv: list[str] | None = None) -> dict:
     t0 = time.perf_counter()
     with executor(args.workers, args.cluster, len(jobs)) as pool:
         rows = list(pool.map(run, *zip(*jobs, strict=True)))
-    table = [table_row(n, rows) for n in args.names]
+    walk = walk_fraction(args.sim, args.pattern, o)
+    table = [table_row(n, rows, walk) for n in args.names]
     for t in table:
         print(
             f"{t['variant']:42s} median {t['median_fraction']:.2f} [{t['q25']:.2f}, "
@@ -160,6 +179,7 @@ def main(argv: list[str] | None = None) -> dict:
         "ticks": args.ticks,
         "seeds": list(seeds),
         "oracle_bl_per_s": o,
+        "walk_fraction": walk,
         "wall_s": time.perf_counter() - t0,
         "kit": KIT.to_dict(),
         "removed_rows": REMOVED_ROWS,
@@ -179,16 +199,26 @@ def markdown(result: dict) -> str:
     lines = [
         f"{result['pattern']} on {result['sim']}, {result['ticks']} ticks, "
         f"{len(result['seeds'])} seeds ({result['seeds'][0]}–{result['seeds'][-1]}); greedy "
-        "speed from rest as a fraction of the oracle",
+        "speed from rest as a fraction of the oracle"
+        + (
+            f"; the hand walk W is {result['walk_fraction']:.3f} of it"
+            if "walk_fraction" in result
+            else ""
+        ),
         "",
-        "| variant | median [q25, q75] | seeds ≥ 85% | median ticks to 85% | controller ms/tick |",
-        "|---|---|---|---|---|",
+        "| variant | median [q25, q75] | seeds at ≥ W | below W/2 | seeds ≥ 85% | median ticks "
+        "to 85% | controller ms/tick |",
+        "|---|---|---|---|---|---|---|",
     ]
     for t in result["table"]:
         tt = "—" if t["median_ticks_to_85pct"] is None else f"{t['median_ticks_to_85pct']:.0f}"
+        n = t["seeds"]
+        at_w = f"{t['seeds_at_walk']}/{n}" if "seeds_at_walk" in t else "—"
+        low = f"{t['seeds_below_half_walk']}/{n}" if "seeds_below_half_walk" in t else "—"
         lines.append(
             f"| {t['variant']} | {t['median_fraction']:.2f} [{t['q25']:.2f}, {t['q75']:.2f}] "
-            f"| {t['seeds_at_85pct']}/{t['seeds']} | {tt} | {t['controller_ms_per_tick']:.1f} |"
+            f"| {at_w} | {low} | {t['seeds_at_85pct']}/{n} | {tt} | "
+            f"{t['controller_ms_per_tick']:.1f} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -117,15 +117,32 @@ TABLES = (
     ),
     Table(
         "learner-500-bullet.md",
-        "The learner on evaluation seeds 500-504 in 3D: rewards above the recent mean",
-        "python benchmarks/ablation.py --sim bullet --first-seed 500 --seeds 5 --only "
+        "The learner on evaluation seeds 500-509 in 3D: rewards above the recent mean",
+        "python benchmarks/ablation.py --sim bullet --first-seed 500 --seeds 10 --only "
         "'kit|rewards above the recent mean (reward_baseline 0.1)' "
         "--out benchmarks/results/learner-500-bullet.json",
+    ),
+    Table(
+        "learner-0-bullet.md",
+        "The learner on the benchmark's seeds 0-9 in 3D: rewards above the recent mean",
+        "python benchmarks/ablation.py --sim bullet --first-seed 0 --seeds 10 --only "
+        "'kit|rewards above the recent mean (reward_baseline 0.1)' "
+        "--out benchmarks/results/learner-0-bullet.json",
+    ),
+    Table(
+        "landscape.md",
+        "The landscape around the hand walk: one-move neighbours of a gait (issue 17)",
+        "python benchmarks/landscape.py",
     ),
     Table(
         "oracles.md",
         "The oracles: best gait of the policy class, type-shared ceilings, the walk",
         "python benchmarks/oracle_search.py report",
+    ),
+    Table(
+        "first_start.md",
+        "First start: a fresh `multiped-lite reproduce` to its first training tick",
+        "python benchmarks/first_start.py",
     ),
 )
 

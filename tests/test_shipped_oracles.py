@@ -27,12 +27,11 @@ def _no_search(*args, **kwargs):
     raise AssertionError("searched although a shipped oracle answers the request")
 
 
+# healthy and the kit's faults: `adapt` (reverse:4 its default), notebook 09, benchmarks/adapt.py
+KIT_FAULTS = [[], ["reverse:4"], ["stuck:4:0"], ["amplitude:4:0.5"], ["friction:0.3"]]
 # the robots `reproduce`, `adapt` and the notebooks use at once: (sim, faults, settings)
 KIT_ROBOTS = [
-    ("lite", [], {}),
-    ("bullet", [], {}),
-    ("lite", ["reverse:4"], {}),
-    ("bullet", ["reverse:4"], {}),
+    *[(sim, faults, {}) for faults in KIT_FAULTS for sim in ("lite", "bullet")],
     ("lite", [], {"max_period": 2}),
     ("lite", ["reverse:4"], {"max_period": 2}),
 ]
