@@ -1,5 +1,5 @@
 """Research probe (issue 17), not part of the kit: gait variants by module 1's type *without*
-module 1, or module 1 kept apart from the start.
+module 1, module 1 kept apart from the start, or a neuron's own records vetoing a shared rule.
 
     python benchmarks/probes/variant_groups.py MODE SEEDS [--sim lite] [--reward-baseline 0.1|none]
         [--ticks 1500]
@@ -7,11 +7,15 @@ module 1, or module 1 kept apart from the start.
 MODE ``kit``: the kit's learner; ``rest``: half of the variants that module 1's type would play
 are played by that type without module 1 (the module whose motion is every neuron's input);
 ``apart``: module 1 is kept apart from its type from tick 0 (its own exploration group and
-rules, `LogicNetwork.separate`). ``benchmarks/landscape.py`` shows why: from the gait
-`000000/222222/202020` only the S modules other than module 1, changing together, reach the
-best type-shared gait. The probe patches `GaitVariants._players` (a private method) and may
-break when it changes. Prints one JSON line per seed (fraction of the shipped oracle, the
-module rules deciding the final greedy gait) and the median.
+rules, `LogicNetwork.separate`); ``veto``: where a shared (general or type) rule decides an
+output for a neuron and the neuron's own rewarded records of that input and output (at least
+``--veto-min``) earn less on average, the neuron uses its own mean; ``rest-veto``: both.
+``benchmarks/landscape.py`` shows why: from the gait `000000/222222/202020` only the S
+modules other than module 1, changing together, reach the best type-shared gait. The probe
+patches `GaitVariants._players`, `LogicNetwork._set_rules` and `LogicNeuron.greedy` (private
+or internal) and may break when they change. Prints one JSON line per seed (fraction of the
+shipped oracle, the module rules deciding the final greedy gait) and the median. Results:
+docs/learner.md, "Where the learner freezes".
 """
 
 from __future__ import annotations
