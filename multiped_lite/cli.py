@@ -8,6 +8,7 @@
                         [--fault reverse:4] [--at TICK] [--ticks N] [--seed N] [--out DIR]
     multiped-lite benchmark [--sims ..] [--methods ..] [--patterns ..] [--seeds N] [--out DIR]
                             [--workers N | --cluster ADDRESS] [--merge]
+    multiped-lite benchmark --rescore [--out DIR]
     multiped-lite config [kit|paper|FILE] [--sim ..] [--pattern ..] [--ticks N] [--seed N]
                          [--fault F --at TICK] [--set NAME=VALUE ...] [--out FILE]
 
@@ -126,6 +127,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", type=_path, default=Path("out/benchmark"), help="output folder")
     b.add_argument(
         "--merge", action="store_true", help="add these runs to the benchmark.json in --out"
+    )
+    b.add_argument(
+        "--rescore",
+        action="store_true",
+        help="run nothing: measure the benchmark.json in --out again against today's oracles",
     )
     a = sub.add_parser("adapt", help="learn, break a module during the run, measure recovery")
     _run_flags(a, "training ticks in all (default 3000)")
@@ -416,6 +422,14 @@ def _print_adapted(s) -> None:
 def cmd_benchmark(args: argparse.Namespace) -> int:
     from multiped_lite.experiments import benchmark as bench
 
+    if args.rescore:
+        if args.merge:
+            raise CliError("--rescore runs nothing: it cannot --merge")
+        result = bench.rescore(args.out)
+        print(bench.markdown_table(result["summary"]), end="")
+        was = result["rescored_from"][-1]
+        print(f"rescored {args.out}/ against the oracles {result['oracles']} (were {was})")
+        return 0
     plan = _plan(args)
     check_int(args.workers, "--workers", 1, 4 * (os.cpu_count() or 1), none_ok=True)
     _check_cluster(args.cluster, args.workers)

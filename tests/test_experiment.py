@@ -8,7 +8,12 @@ from multiped_lite.cli import main
 from multiped_lite.config import KIT, preset
 from multiped_lite.experiments import build, reproduce
 from multiped_lite.experiments.artefacts import rules_markdown
-from multiped_lite.experiments.benchmark import BenchmarkPlan, markdown_table, run_benchmark
+from multiped_lite.experiments.benchmark import (
+    BenchmarkPlan,
+    markdown_table,
+    rescore,
+    run_benchmark,
+)
 from multiped_lite.experiments.core import TIMINGS, rule_counts
 
 
@@ -165,6 +170,33 @@ def test_benchmark_merge_adds_methods_and_replaces_reruns(tmp_path):
         )
     (tmp_path / "benchmark.json").write_text("{}")
     assert main(["benchmark", "--methods", "walk", "--out", str(tmp_path), "--merge"]) == 2
+
+
+def test_benchmark_rescore_measures_the_stored_runs_against_new_oracles(tmp_path, capsys):
+    """The runs stay; their fractions and ticks to 85% follow the oracle they are measured
+    against, and the old oracles are kept."""
+    kw = dict(sims=("lite",), patterns=("SL",), seeds=2, ticks=40, baseline_factor=2)
+    first = run_benchmark(BenchmarkPlan(methods=("walk",), **kw), workers=1, out=tmp_path)
+    first = json.loads(json.dumps(first))
+    (old,) = first["oracles"].values()
+    again = rescore(tmp_path, oracles={"lite/SL": 2 * old})
+    assert again["rescored_from"] == [first["oracles"]] and again["oracles"] == {"lite/SL": 2 * old}
+    for a, b in zip(first["runs"], again["runs"], strict=True):
+        assert a["greedy_curve"] == b["greedy_curve"] and a["final_bl_per_s"] == b["final_bl_per_s"]
+        assert b["fraction_of_oracle"] == pytest.approx(a["fraction_of_oracle"] / 2)
+        assert b["ticks_to_85pct"] is None  # the walk is not at 85% of twice its oracle
+    on_disk = json.loads((tmp_path / "benchmark.json").read_text())
+    assert on_disk["summary"] == json.loads(json.dumps(again["summary"]))
+    assert (tmp_path / "benchmark.md").read_text() == markdown_table(again["summary"])
+    # the command: today's (shipped or cached) oracle, which is the first one here
+    assert main(["benchmark", "--rescore", "--out", str(tmp_path)]) == 0
+    assert json.loads((tmp_path / "benchmark.json").read_text())["oracles"] == first["oracles"]
+    assert "rescored" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="no benchmark.json to rescore"):
+        rescore(tmp_path / "nothing")
+    with pytest.raises(ValueError, match="oracle lite/SL"):
+        rescore(tmp_path, oracles={"lite/SL": float("nan")})
+    assert main(["benchmark", "--rescore", "--merge", "--out", str(tmp_path)]) == 2
 
 
 def test_cli_errors(capsys):

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from multiped_lite.config import Experiment
-from multiped_lite.limits import check_int
+from multiped_lite.limits import check_int, check_real
 
 from .artefacts import Artefacts
 from .core import Summary, env_of, train_run
@@ -183,6 +183,41 @@ def run_benchmark(
     return result
 
 
+def rescore(out: str | Path, oracles: dict[str, float] | None = None) -> dict:
+    """The benchmark in folder `out` measured again against today's oracles (its runs do not
+    depend on them): every run's ``oracle_bl_per_s``, ``fraction_of_oracle`` and
+    ``ticks_to_85pct``, the summary and the files; the oracles it had are kept in
+    ``rescored_from``. `oracles` (``{"sim/pattern": BL/s}``): use these instead of
+    ``oracle()`` (which searches a robot whose oracle is not shipped or cached)."""
+    from multiped_lite.baselines.oracle import oracle
+    from multiped_lite.robot import RobotSpec
+    from multiped_lite.train import ticks_to
+
+    files = Artefacts(out, ARTEFACTS)
+    result = previous_result(files.folder) if files else None
+    if result is None:
+        raise ValueError(f"no benchmark.json to rescore in {out}")
+    given = dict(oracles or {})
+    now = {}
+    for key in result["oracles"]:
+        sim, _, pattern = key.partition("/")
+        v = given[key] if key in given else oracle(sim, RobotSpec(pattern=pattern)).bl_per_s
+        now[key] = check_real(v, f"oracle {key}", 0, open_lo=True)
+    result.setdefault("rescored_from", []).append(result["oracles"])
+    result["oracles"] = now
+    for r in result["runs"]:
+        o = now.get(f"{r['sim']}/{r['pattern']}")
+        if o is None:
+            raise ValueError(f"run {_key(r)} has no oracle in {sorted(now)}")
+        final = r.get("final_bl_per_s")
+        r["oracle_bl_per_s"] = o
+        r["fraction_of_oracle"] = None if final is None else final / o
+        r["ticks_to_85pct"] = ticks_to(r["greedy_curve"], 0.85 * o)
+    result["summary"] = summarize(result["runs"], spi_ticks=result["ticks"])
+    _write(files, result)
+    return result
+
+
 def _oracles(plan: BenchmarkPlan) -> dict[tuple[str, str], float]:
     """The oracle speed of every (sim, pattern) of `plan` (searched here, cached)."""
     from multiped_lite.baselines.oracle import oracle
@@ -233,8 +268,11 @@ def _upgraded(run: dict) -> dict:
     return run
 
 
-def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
-    """The benchmark already written to `out` (None if there is none), checked to match."""
+def previous_result(
+    out: Path, ticks: int | None = None, baseline_factor: int | None = None
+) -> dict | None:
+    """The benchmark already written to `out` (None if there is none), checked to match
+    `ticks` and `baseline_factor` (when given)."""
     from multiped_lite.logic.formats import parse_json
 
     path = Path(out) / "benchmark.json"
@@ -258,7 +296,7 @@ def previous_result(out: Path, ticks: int, baseline_factor: int) -> dict | None:
         if not isinstance(r, dict) or not {"method", "sim", "pattern", "seed"} <= set(r):
             raise ValueError(f"cannot merge into {path}: run {r!r} is not a benchmark run")
     have = (old["ticks"], old["baseline_factor"])
-    if have != (ticks, baseline_factor):
+    if ticks is not None and have != (ticks, baseline_factor):
         raise ValueError(
             f"cannot merge into {path}: it has ticks={have[0]}, baseline factor={have[1]}; "
             f"this run has ticks={ticks}, baseline factor={baseline_factor}"
