@@ -4,12 +4,11 @@
                                    [--top 8] [--out benchmarks/results/landscape]
 
 A gait (a hand-written name, or a table `row/row/...`, one digit per module, row t played at
-phase t) is played as the `TablePolicy` of the policy class. A *move* changes its output in
-one visited input (module 1's ``(level_now, level_prev)``) for one module, for every module of
-one type, or for every module of module 1's type except module 1 (the module whose motion is
-every neuron's input); each move's steady speed (`evaluate`) is measured as a fraction of the
-model's shipped oracle. This says which gaits are local optima for a learner that changes one
-type (or one module) at a time, and which move leaves them. Writes OUT.json and OUT.md.
+phase t) and its one-move neighbours (`multiped_lite.landscape`: its output changed in one
+visited input for one module, one type, or module 1's type without module 1), each move's
+steady speed as a fraction of the model's shipped oracle. This says which gaits are local
+optima for a learner that changes one type (or one module) at a time, and which move leaves
+them. Writes OUT.json and OUT.md.
 """
 
 from __future__ import annotations
@@ -19,58 +18,13 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
-
 from multiped_lite import RobotSpec, make_env
 from multiped_lite.baselines.oracle import oracle
 from multiped_lite.files import write_text
-from multiped_lite.gaits import GAITS, gait_table
+from multiped_lite.landscape import neighbours, parse_gait
 from multiped_lite.policy import TablePolicy, evaluate
 
 RESULTS = Path(__file__).parent / "results"
-
-
-def parse_gait(text: str, spec: RobotSpec) -> np.ndarray:
-    """A gait name or a table ``row/row/...`` (one digit per module) as levels (ticks, n)."""
-    if text in GAITS:
-        return gait_table(text, spec)
-    rows = text.split("/")
-    if not all(len(r) == spec.n_modules and r.isdigit() for r in rows):
-        raise ValueError(
-            f"gait {text!r}: give a name ({', '.join(GAITS)}) or rows of "
-            f"{spec.n_modules} digits separated by '/'"
-        )
-    g = np.array([[int(c) for c in r] for r in rows], dtype=np.int64)
-    if g.max() >= spec.n_levels:
-        raise ValueError(f"gait {text!r}: levels must be in 0..{spec.n_levels - 1}")
-    return g
-
-
-def visited(gait: np.ndarray) -> list[tuple[int, int]]:
-    """The inputs ``(level_now, level_prev)`` of module 1 before each row is played."""
-    m1, p = gait[:, 0], len(gait)
-    return [(int(m1[(t - 1) % p]), int(m1[(t - 2) % p])) for t in range(p)]
-
-
-def moves(policy: TablePolicy, inputs, spec: RobotSpec):
-    """``(label, table)`` for every one-move change of `policy` in the visited `inputs`."""
-    n, levels, seen = spec.n_modules, spec.n_levels, set()
-    groups = [(f"module {j + 1}", [j]) for j in range(n)]
-    for t in dict.fromkeys(spec.pattern):
-        members = [j for j in range(n) if spec.pattern[j] == t]
-        groups.append((f"type {t}", members))
-        if 0 in members and len(members) > 2:
-            groups.append((f"type {t} without module 1", members[1:]))
-    for x in inputs:
-        for label, members in groups:
-            for level in range(levels):
-                table = policy.table.copy()
-                table[x[0], x[1], members] = level
-                key = table.tobytes()
-                if key in seen or np.array_equal(table, policy.table):
-                    continue
-                seen.add(key)
-                yield f"{label} at {x} -> {level}", table
 
 
 def landscape(sim: str, text: str, top: int) -> dict:
@@ -80,24 +34,18 @@ def landscape(sim: str, text: str, top: int) -> dict:
     try:
         best = oracle(sim, spec).bl_per_s
         gait = parse_gait(text, spec)
-        policy = TablePolicy.from_gait(gait, spec.n_levels)
-        inputs = visited(gait)
-        base = evaluate(env, policy).bl_per_s / best
-        rows = [
-            (evaluate(env, TablePolicy(table)).bl_per_s / best, label)
-            for label, table in moves(policy, inputs, spec)
-        ]
+        base = evaluate(env, TablePolicy.from_gait(gait, spec.n_levels)).bl_per_s / best
+        found = neighbours(env, gait)
     finally:
         env.close()
-    rows.sort(key=lambda r: -r[0])
     return {
         "sim": sim,
         "gait": text,
         "oracle_bl_per_s": best,
         "fraction": base,
-        "moves": len(rows),
-        "better": sum(f > base + 1e-3 for f, _ in rows),
-        "best": [{"move": label, "fraction": f} for f, label in rows[:top]],
+        "moves": len(found),
+        "better": sum(m.bl_per_s / best > base + 1e-3 for m in found),
+        "best": [{"move": str(m), "fraction": m.bl_per_s / best} for m in found[:top]],
     }
 
 
