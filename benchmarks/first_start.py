@@ -29,6 +29,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from multiped_lite.files import write_text
+
 TARGET_S = 15.0
 MARK = "FIRST_START "  # the child's line of times
 COMMAND = ["reproduce"]  # the README's main command, its defaults (the --out is a temporary)
@@ -104,19 +106,23 @@ def one_run(timeout: float) -> dict:
     }
 
 
-def _timed_python(code: str, timeout: float) -> float:
-    """Seconds of a fresh interpreter running `code` (it prints its own perf_counter
-    difference, so the interpreter's start is not counted), in a fresh cache."""
+def _fresh_python(args: list[str], timeout: float) -> subprocess.CompletedProcess:
+    """A fresh interpreter run with `args` in a fresh user cache, its output captured."""
     with tempfile.TemporaryDirectory(prefix="first-start-") as tmp:
-        done = subprocess.run(
-            [sys.executable, "-c", code],
+        return subprocess.run(
+            [sys.executable, *args],
             env=_env(Path(tmp)),
             capture_output=True,
             text=True,
             timeout=timeout,
             check=True,
         )
-    return float(done.stdout.split()[-1])
+
+
+def _timed_python(code: str, timeout: float) -> float:
+    """Seconds of a fresh interpreter running `code` (it prints its own perf_counter
+    difference, so the interpreter's start is not counted), in a fresh cache."""
+    return float(_fresh_python(["-c", code], timeout).stdout.split()[-1])
 
 
 def imports_by_the_package(importtime: str) -> list[dict]:
@@ -153,15 +159,7 @@ def import_times(modules: list[str], timeout: float) -> dict:
     package = _timed_python(timer.format("import multiped_lite"), timeout)
     loop = "; ".join(f"import {m}" for m in modules)  # statements: -X importtime times them
     all_modules = _timed_python(timer.format(loop), timeout)
-    with tempfile.TemporaryDirectory(prefix="first-start-") as tmp:
-        done = subprocess.run(
-            [sys.executable, "-X", "importtime", "-c", loop],
-            env=_env(Path(tmp)),
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-            check=True,
-        )
+    done = _fresh_python(["-X", "importtime", "-c", loop], timeout)
     direct = imports_by_the_package(done.stderr)
     return {
         "interpreter_start_s": bare,
@@ -247,8 +245,8 @@ def main(argv: list[str] | None = None) -> dict:
         "imports": imports,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(out, indent=1) + "\n")
-    args.out.with_suffix(".md").write_text(markdown(out))
+    write_text(args.out, json.dumps(out, indent=1) + "\n")
+    write_text(args.out.with_suffix(".md"), markdown(out))
     print(f"median {median:.2f} s; import multiped_lite {imports['import_multiped_lite_s']:.2f} s")
     return out
 
