@@ -3,6 +3,7 @@
     python benchmarks/ablation.py [--sim lite] [--seeds 10] [--ticks 1500] [--only 'a|b']
                                   [--oracle BL_PER_S] [--workers N | --cluster ADDRESS]
                                   [--out benchmarks/results/ablation.json]
+    python benchmarks/ablation.py --rescore benchmarks/results/learner-500-bullet.json
 
 Every variant is the kit's experiment with one or more choices changed (the environment's
 cycle rule / reward, the network's exploration, output symbols, type predicates, the
@@ -10,7 +11,9 @@ test, ...): one :class:`~multiped_lite.config.Experiment` per run (`experiment_o
 by `multiped_lite.experiments.train_run` and fanned out by `experiments.executor` (local
 processes, or a Dask scheduler with ``--cluster``). For each seed it records the greedy
 speed as a fraction of the oracle at the end, and the first tick from which it stays at or
-above 85% of the oracle.
+above 85% of the oracle. ``--rescore FILE`` measures a stored result again against today's
+oracle (the fractions are speeds over the oracle; a run whose end is at 85% of the new
+oracle would need its curve, and is refused: run it again).
 
 The rows of options that lost every measurement and were removed from the learner
 (whole-cycle variants, a sweep of variants, crediting only a variant's outputs, deciding on
@@ -143,6 +146,7 @@ def _arguments(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     ap.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, tcp://host:8786")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "ablation.json"))
+    ap.add_argument("--rescore", metavar="FILE", help="a stored result, against today's oracle")
     args = ap.parse_args(argv)
     args.names = [n for n in args.only.split("|") if n] or list(ABLATIONS)
     for n in args.names:
@@ -151,10 +155,36 @@ def _arguments(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
+def rescore(path: Path, oracle_v: float | None = None) -> dict:
+    """The stored ablation result at `path` against the oracle `oracle_v` (None: today's),
+    written back (JSON and markdown)."""
+    from multiped_lite.baselines.oracle import oracle
+
+    result = json.loads(Path(path).read_text())
+    old = result["oracle_bl_per_s"]
+    new = oracle_v or oracle(result["sim"], RobotSpec(pattern=result["pattern"])).bl_per_s
+    for r in result["runs"]:
+        r["fraction"] *= old / new
+        if r["ticks_to_85pct"] is not None and r["fraction"] >= 0.85:
+            raise SystemExit(f"{path}: seed {r['seed']} ends at 85% of the new oracle: run again")
+        r["ticks_to_85pct"] = None  # it does not stay at 85% of the new oracle
+    result["walk_fraction"] *= old / new
+    names = list(dict.fromkeys(t["variant"] for t in result["table"]))
+    result["table"] = [table_row(n, result["runs"], result["walk_fraction"]) for n in names]
+    result["oracle_bl_per_s"] = new
+    result.setdefault("rescored_from_oracle_bl_per_s", []).append(old)
+    write_text(Path(path), json.dumps(result, indent=1) + "\n")
+    write_text(Path(path).with_suffix(".md"), markdown(result))
+    print(f"rescored {path}: oracle {old:.4f} -> {new:.4f} BL/s")
+    return result
+
+
 def main(argv: list[str] | None = None) -> dict:
     from multiped_lite.baselines.oracle import oracle
 
     args = _arguments(argv)
+    if args.rescore:
+        return rescore(Path(args.rescore), args.oracle)
     o = args.oracle or oracle(args.sim, RobotSpec(pattern=args.pattern)).bl_per_s
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     jobs = [

@@ -2,6 +2,7 @@
 
     python benchmarks/ppo.py --sim lite --seeds 10 --budget 30000 [--marks 1500,3000,30000]
     python benchmarks/ppo.py --sim bullet --seeds 3 --budget 3000 [--marks 1500,3000]
+    python benchmarks/ppo.py --sim bullet --rescore   # the stored runs against today's oracle
 
 Seeds ``--first-seed`` (default 500, the seeds the kit keeps for final claims) onwards.
 
@@ -62,6 +63,28 @@ def table(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def rescore(path: Path, sim: str, oracle_v: float | None = None) -> dict:
+    """The stored runs of `sim` in `path` measured against `oracle_v` (None: today's oracle)
+    from their greedy curves; JSON and table written back."""
+    from multiped_lite.baselines.oracle import oracle
+    from multiped_lite.robot import RobotSpec
+    from multiped_lite.train import ticks_to
+
+    result = json.loads(path.read_text())
+    r = result["sims"][sim]
+    new = oracle_v or oracle(sim, RobotSpec(pattern=r["pattern"])).bl_per_s
+    for run in r["runs"]:
+        curve = run["greedy_curve"]
+        run["fraction_at"] = {m: value_at(curve, int(m)) / new for m in run["fraction_at"]}
+        run["ticks_to_85pct"] = ticks_to(curve, 0.85 * new)
+    r["marks"] = {m: stats([run["fraction_at"][m] for run in r["runs"]]) for m in r["marks"]}
+    r.setdefault("rescored_from_oracle_bl_per_s", []).append(r["oracle_bl_per_s"])
+    r["oracle_bl_per_s"] = new
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    path.with_suffix(".md").write_text(table(result))
+    return result
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sim", default="lite", choices=("lite", "bullet"))
@@ -73,7 +96,11 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=int, default=30000, help="PPO's ticks (a multiple of 20)")
     ap.add_argument("--marks", default=None, help="ticks to report (default 1500,3000,budget)")
     ap.add_argument("--out", type=Path, default=OUT, help="OUT.json and OUT.md")
+    ap.add_argument("--rescore", action="store_true", help="stored runs, today's oracle")
     args = ap.parse_args(argv)
+    if args.rescore:
+        print(table(rescore(args.out.with_suffix(".json"), args.sim)))
+        return 0
     if args.budget % FACTOR:
         ap.error(f"--budget {args.budget} must be a multiple of {FACTOR}")
     marks = [1500, 3000, args.budget] if args.marks is None else args.marks.split(",")

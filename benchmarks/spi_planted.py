@@ -11,10 +11,15 @@ one cycle whose reward its 8 records share.
     30 000 records.
 (b) False discoveries: the same data with a second input of pure noise (drawn per tick,
     shared by its 8 records), 30 000 records: accepted rules naming the noise input.
+(c) Acting on them: in how many of the 4 phases the exception unit's greedy output (most
+    specific rule first, as a logic neuron decides) is its exception's level, and how many
+    of its 4 *lowering* exceptions (``exceptions=True``: the general level earns it
+    nothing) are exception rules.
 
-Both for the search as the paper has it (``base_depth=1, fdr="none"``), with
-``base_depth=2``, with ``fdr="bh"`` and with both; with the time of a fit from scratch
-(statistics built from all records) and of a refit (statistics kept, the online case).
+For the search as the paper has it (``base_depth=1, fdr="none"``), with
+``base_depth=2``, with ``fdr="bh"``, with both, and with exception rules; with the time of a
+fit from scratch (statistics built from all records) and of a refit (statistics kept, the
+online case).
 Writes ``benchmarks/results/spi_planted.json`` and ``.md``.
 
     python benchmarks/spi_planted.py [--seeds N] [--out PATH.json]
@@ -35,13 +40,22 @@ import numpy as np
 import scipy
 
 from multiped_lite.logic import SPISearch
-from multiped_lite.logic.planted import exception_data, exceptions_found, noise_rules
+from multiped_lite.logic.planted import (
+    exception_acted,
+    exception_data,
+    exceptions_found,
+    lowerings_found,
+    noise_rules,
+)
 
 SETTINGS = {
     "paper's scheme": {},
     "base_depth=2": {"base_depth": 2},
     'fdr="bh"': {"fdr": "bh"},
     'base_depth=2, fdr="bh"': {"base_depth": 2, "fdr": "bh"},
+    "exceptions": {"exceptions": True},
+    'exceptions, fdr="bh"': {"exceptions": True, "fdr": "bh"},
+    'exceptions, base_depth=2, fdr="bh"': {"exceptions": True, "base_depth": 2, "fdr": "bh"},
 }
 SIZES = (3000, 30000)
 NOISE_SIZE = 30000
@@ -66,6 +80,9 @@ def run(n_records: int, seed: int, noise_input: bool, options: dict) -> dict:
         "seed": seed,
         "noise_input": noise_input,
         "exceptions_found": exceptions_found(rules, truth),
+        "lowerings_found": lowerings_found(rules, truth),
+        "phases_acted": exception_acted(rules, voc, truth),
+        "exception_rules": sum(r.exception for r in rules),
         "noise_rules": noise_rules(rules, truth) if noise_input else None,
         "accepted": len(rules.accepted()),
         "candidates": search.n_candidates_,
@@ -88,6 +105,9 @@ def summarize(rows: list[dict]) -> dict:
         for n in SIZES:
             a = [r for r in mine if r["n_records"] == n and not r["noise_input"]]
             part[f"exceptions_{n}"] = [r["exceptions_found"] for r in a]
+            part[f"acted_{n}"] = [r["phases_acted"] for r in a]
+            part[f"lowerings_{n}"] = [r["lowerings_found"] for r in a]
+            part[f"exception_rules_{n}"] = [r["exception_rules"] for r in a]
         b = [r for r in mine if r["noise_input"]]
         part["noise_rules"] = [r["noise_rules"] for r in b]
         part["accepted_noise_data"] = [r["accepted"] for r in b]
@@ -125,10 +145,26 @@ def markdown(summary: dict, n_seeds: int) -> str:
         )
     lines += [
         "",
+        "| search | phases the exception unit acts on its exception, of 4, 3 000 records "
+        "| of 4, 30 000 records | lowering exceptions found of 4, 30 000 | exception rules, "
+        "30 000 |",
+        "|---|---|---|---|---|",
+    ]
+    for name, s in summary.items():
+        lines.append(
+            f"| {name} | {_dist(s['acted_3000'])} | {_dist(s['acted_30000'])} | "
+            f"{_dist(s['lowerings_30000'])} | {_dist(s['exception_rules_30000'])} |"
+        )
+    lines += [
+        "",
         "An exception is found when `∀i (i=3, input_1(i)=p, output(i)=y(p+1) → r)` is an "
-        "accepted rule. Fit: a fresh search (statistics built from all records); refit: the "
-        "same search again with its statistics kept (the search alone, as in online "
-        "learning; median of 3). Medians over the seeds, on a shared 2-core machine.",
+        "accepted rule; the unit *acts* on it in phase p when its greedy output there is "
+        "y(p+1) (a rule that only raises y(p+1) may still predict less than the general "
+        "rule for y(p); a lowering exception `∀i (i=3, input_1(i)=p, output(i)=y(p) → r)` "
+        "is an exception rule of `exceptions=True`). Fit: a fresh search (statistics built "
+        "from all records); refit: the same search again with its statistics kept (the "
+        "search alone, as in online learning; median of 3). Medians over the seeds, on a "
+        "shared 2-core machine.",
     ]
     return "\n".join(lines) + "\n"
 

@@ -422,7 +422,7 @@ class RuleInspector(_Displayable):
                     d["n_records"],
                     _fmt(d["p_value"], ".2g"),
                     "" if d["parent"] is None else f"#{d['parent']}",
-                    "yes" if d["maximal"] else "",
+                    "yes" if d["maximal"] else "exception" if d.get("exception") else "",
                     _accepted_text(d),
                 ]
                 for d in rows

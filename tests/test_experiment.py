@@ -1,6 +1,7 @@
 """The reproduction pipeline and the benchmark runner, on small budgets (lite model)."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -206,3 +207,57 @@ def test_cli_errors(capsys):
     assert main(["benchmark", "--patterns", "SLX"]) == 2
     err = capsys.readouterr().err
     assert "unknown simulator 'ode'" in err and "telepathy" in err and "magic" in err
+
+
+def test_an_ablation_result_is_rescored_against_a_new_oracle(tmp_path):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "ablation.py"
+    spec = importlib.util.spec_from_file_location("ablation_benchmark", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    runs = [
+        {"variant": "kit", "seed": s, "fraction": f, "ticks_to_85pct": t}
+        | {"controller_ms_per_tick": 1.0}
+        for s, f, t in [(0, 0.9, 700), (1, 0.5, None), (2, 0.8, None)]
+    ]
+    result = {"sim": "lite", "pattern": "SLSLSL", "ticks": 1500, "seeds": [0, 1, 2]}
+    result |= {"oracle_bl_per_s": 0.1, "walk_fraction": 0.8, "runs": runs}
+    result["table"] = [bench.table_row("kit", runs, 0.8)]
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps(result))
+    out = bench.rescore(f, 0.12)
+    assert [round(r["fraction"], 6) for r in out["runs"]] == [0.75, round(0.5 / 1.2, 6), 0.666667]
+    assert out["walk_fraction"] == pytest.approx(0.8 / 1.2) and out["oracle_bl_per_s"] == 0.12
+    (row,) = out["table"]
+    assert row["seeds_at_85pct"] == 0 and row["seeds_at_walk"] == 2
+    assert json.loads(f.read_text()) == out and "0.67 [" in f.with_suffix(".md").read_text()
+    with pytest.raises(SystemExit, match="seed 0 ends at 85% of the new oracle"):
+        f.write_text(json.dumps(result))
+        bench.rescore(f, 0.101)
+
+
+def test_a_ppo_result_is_rescored_from_its_greedy_curves(tmp_path):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "ppo.py"
+    spec = importlib.util.spec_from_file_location("ppo_benchmark", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    curves = [[[250, 0.0], [500, 0.09], [750, 0.1]], [[250, 0.02], [500, 0.04], [750, 0.05]]]
+    runs = [
+        {"seed": s, "wall_s": 1.0, "ticks_to_85pct": None, "greedy_curve": c}
+        for s, c in enumerate(curves)
+    ]
+    for run in runs:
+        run["fraction_at"] = {"500": 0.0, "750": 0.0}  # (stale: recomputed from the curves)
+    entry = {"pattern": "SLSLSL", "seeds": [0, 1], "budget": 750, "oracle_bl_per_s": 0.2}
+    entry |= {"marks": {"500": {}, "750": {}}, "runs": runs}
+    f = tmp_path / "ppo.json"
+    f.write_text(json.dumps({"sims": {"bullet": entry}}))
+    out = bench.rescore(f, "bullet", 0.1)["sims"]["bullet"]
+    assert out["runs"][0]["fraction_at"] == {"500": pytest.approx(0.9), "750": pytest.approx(1)}
+    assert [r["ticks_to_85pct"] for r in out["runs"]] == [500, None]
+    assert out["marks"]["750"]["seeds_at_85pct"] == 1 and out["oracle_bl_per_s"] == 0.1
+    assert out["rescored_from_oracle_bl_per_s"] == [0.2]
+    assert "| bullet | SLSLSL | 750 | 2 |" in f.with_suffix(".md").read_text()

@@ -43,6 +43,17 @@ def _rest_players(self, groups, rng):
     return label, members
 
 
+def _clock_players(self, groups, rng):
+    """Module 1 (the clock) never plays a variant with its type: its type's variants are
+    played by the others, or (a third of them) by module 1 alone."""
+    label, members = _players(self, groups, rng)
+    if 0 in members and len(members) > 1:
+        if rng.random() < 1 / 3:
+            return "module 1", [0]
+        return f"{label} without module 1", [m for m in members if m != 0]
+    return label, members
+
+
 def _install_veto(min_records: int) -> None:
     """A neuron's own records veto a shared rule: where the rule deciding a level is not
     specific to the neuron and the neuron's own rewarded records of that (input, level) are
@@ -100,23 +111,29 @@ def _install_veto(min_records: int) -> None:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("mode", choices=("kit", "rest", "apart", "veto", "rest-veto"))
+    ap.add_argument("mode", choices=("kit", "rest", "apart", "veto", "rest-veto", "clock"))
     ap.add_argument("--veto-min", type=int, default=4)
     ap.add_argument("seeds", help="comma-separated, e.g. 300,301")
     ap.add_argument("--sim", default="lite")
     ap.add_argument("--reward-baseline", default="0.1")
     ap.add_argument("--ticks", type=int, default=1500)
+    ap.add_argument(
+        "--learner", default="{}", help='more learner options, JSON: {"exceptions": true}'
+    )
     args = ap.parse_args(argv)
     rb = None if args.reward_baseline == "none" else float(args.reward_baseline)
     if args.mode.startswith("rest"):
         exploration.GaitVariants._players = _rest_players
+    if args.mode == "clock":
+        exploration.GaitVariants._players = _clock_players
     if args.mode.endswith("veto"):
         _install_veto(args.veto_min)
     best = oracle(args.sim, RobotSpec()).bl_per_s
     fractions = []
     for seed in (int(s) for s in args.seeds.split(",")):
         t0 = time.perf_counter()
-        e = KIT.replace(seed=seed, ticks=args.ticks, sim=args.sim, learner={"reward_baseline": rb})
+        learner = {"reward_baseline": rb, **json.loads(args.learner)}
+        e = KIT.replace(seed=seed, ticks=args.ticks, sim=args.sim, learner=learner)
         net = None
         if args.mode == "apart":
             env, net = build(e)
@@ -129,11 +146,17 @@ def main(argv=None) -> None:
         finally:
             env.close()
         rules = deciding_rules(net, phases)["module"]
+        gait = {
+            "/".join(map(str, x)): "".join(str(int(v)) for v in net.greedy_action(np.array(x)))
+            for x in phases
+        }
         fractions.append(speed.bl_per_s / best)
         row = {
             "seed": seed,
             "fraction": round(fractions[-1], 4),
             "module_rules_deciding": [r["rule"] for r in rules],
+            "exceptions": [str(r) for r in net.rules_ if r.exception],
+            "gait": gait,
             "wall_s": round(time.perf_counter() - t0, 1),
         }
         print(json.dumps(row, ensure_ascii=False), flush=True)

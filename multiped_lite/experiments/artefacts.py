@@ -44,7 +44,7 @@ def rules_markdown(rules) -> str:
         parent = "" if r.parent is None else f"#{r.parent}"
         lines.append(
             f"| #{r.id} | {r.scope} | `{r.formula}` | {r.estimate:.4g} | {r.support:.1f} | {p} "
-            f"| {parent} | {'yes' if r.maximal else ''} |"
+            f"| {parent} | {'yes' if r.maximal else 'exception' if r.exception else ''} |"
         )
     return "\n".join(lines) + "\n"
 

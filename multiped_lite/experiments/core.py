@@ -135,23 +135,35 @@ def deciding_rules(network, phases) -> dict:
     gait, `greedy_speed`): ``{"general": n, "type": [...], "module": [...]}`` — the number
     of general rules that decide, and each deciding type or module rule with its ``id``,
     ``scope``, ``rule`` (its text) and the ``cells`` it decides, ``[[phase, module], ...]``
-    (modules 1-based)."""
+    (modules 1-based). An exception (``SearchConfig.exceptions``) decides a cell when the
+    shared rule it lowers would have won there (its entry has ``"exception": True``)."""
     found: dict[int, dict] = {}
     general = set()
+
+    def add(rule, x, n) -> None:
+        entry = found.setdefault(
+            rule.id,
+            {"id": rule.id, "scope": rule.scope, "rule": str(rule), "cells": []},
+        )
+        if rule.exception:
+            entry["exception"] = True
+        entry["cells"].append([list(x), n.index + 1])
+
     for x in phases:
         x = network._obs(x)
         for n in network.neurons_:
-            rule = n.greedy(x, -1).rule
-            if rule is None:
+            d = n.greedy(x, -1)
+            if d.rule is None:
                 continue
-            if rule.scope == "general":
-                general.add(rule.id)
+            _, rules = n._index.values(n.index, x)
+            for r in rules:
+                if r is not None and r.exception and r is not d.rule:
+                    if network.rules_[r.parent].estimate > d.values[d.level]:
+                        add(r, x, n)
+            if d.rule.scope == "general":
+                general.add(d.rule.id)
                 continue
-            entry = found.setdefault(
-                rule.id,
-                {"id": rule.id, "scope": rule.scope, "rule": str(rule), "cells": []},
-            )
-            entry["cells"].append([list(x), n.index + 1])
+            add(d.rule, x, n)
     out = {"general": len(general), "type": [], "module": []}
     for rid in sorted(found):
         kind = "module" if found[rid]["scope"].startswith("module") else "type"

@@ -2,8 +2,9 @@
 
 For one input combination, one pass over the rules gives every neuron, per output level,
 the predicted reward and the rule that decides it: the most specific applicable rule
-concluding that level, then the higher estimate, then the lower id. A neuron kept apart
-from its type (``separate``) is decided only by the rules that name it.
+concluding that level, then the higher estimate, then the lower id; an exception (a rule
+accepted for a lower estimate) decides a level only where another rule predicts it. A
+neuron kept apart from its type (``separate``) is decided only by the rules that name it.
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ class RuleIndex:
         R, n = len(ent), voc.n_neurons
         self.ranked = [e[0] for e in ent]
         self.ranked_values = np.array([r.estimate for r in self.ranked], float)
+        # an exception only corrects a level that another rule predicts
+        self.counts = np.array([not r.exception for r in self.ranked], bool)
         self.cond_on = np.zeros((R, voc.n_inputs), bool)
         self.cond_value = np.zeros((R, voc.n_inputs), np.int64)
         self.scope = np.zeros((R, n), bool)  # the rule speaks about neuron i
@@ -87,7 +90,7 @@ class RuleIndex:
         ranked = self.ranked
         if not ranked:
             hit = np.zeros((1, *hit.shape[1:]), bool)
-        found = hit.any(axis=0)
+        found = (hit & self.counts[:, None, None]).any(axis=0) if ranked else hit.any(axis=0)
         first = hit.argmax(axis=0)
         vals = np.where(found, self.ranked_values[first] if ranked else 0.0, np.nan)
         for i in range(voc.n_neurons):

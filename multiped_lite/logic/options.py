@@ -143,9 +143,16 @@ class SearchConfig:
     """``"none"``: every refinement tested at ``alpha`` on its own; ``"bh"``:
     Benjamini-Hochberg over each level's candidates, so ``alpha`` bounds the expected share
     of false rules among a level's accepted ones."""
+    exceptions: bool = False
+    """Also accept a module's *exception*: the refinement ``i=j`` of an accepted rule whose
+    estimate is significantly *lower* than its parent's (and below every sub-rule), so module
+    j stops following a shared rule its own records contradict. An exception is a leaf (not
+    refined further) and only corrects a level that another rule predicts (an extension;
+    the paper keeps only refinements that raise an estimate)."""
 
     def __post_init__(self) -> None:
         check_choice(self.test, "test", TESTS)
+        check_bool(self.exceptions, "exceptions")
         check_choice(self.evidence, "evidence", EVIDENCE)
         check_choice(self.fdr, "fdr", FDR)
         check_real(self.alpha, "alpha", 0, 1, open_lo=True, open_hi=True)
@@ -153,7 +160,7 @@ class SearchConfig:
         check_real(self.min_gain, "min_gain", 0)
         check_int(self.max_depth, "max_depth", 0, none_ok=True)
         check_int(self.base_depth, "base_depth", 1, MAX_BASE_DEPTH)
-        for name in ("alpha", "min_support", "min_gain", "max_depth", "base_depth"):
+        for name in ("alpha", "min_support", "min_gain", "max_depth", "base_depth", "exceptions"):
             _set(self, name, getattr(self, name))
 
 

@@ -24,6 +24,7 @@ that refines accepted rules only never tries those exceptions; ``base_depth=2`` 
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -32,10 +33,18 @@ import numpy as np
 from multiped_lite.limits import check_int, check_real
 
 from .experience import Experience
+from .index import RuleIndex
 from .predicates import InputPredicate, NeuronPredicate, Vocabulary
 from .rules import RuleSet
 
-__all__ = ["PlantedTruth", "exception_data", "exceptions_found", "noise_rules"]
+__all__ = [
+    "PlantedTruth",
+    "exception_acted",
+    "exception_data",
+    "exceptions_found",
+    "lowerings_found",
+    "noise_rules",
+]
 
 N_PHASES = 4  # values of input_1 and output levels
 
@@ -97,11 +106,36 @@ def exception_data(
 def exceptions_found(rules: RuleSet, truth: PlantedTruth) -> int:
     """How many planted exceptions are accepted rules (premise exactly ``i=e`` and
     ``input_1(i)=p``, concluding the exception's level)."""
-    found = {(frozenset(r.premise), r.level) for r in rules.accepted()}
+    found = {(frozenset(r.premise), r.level) for r in rules.accepted() if not r.exception}
     return sum(
         (frozenset({NeuronPredicate(e), InputPredicate(1, p)}), lv) in found
         for e, p, lv in truth.exceptions
     )
+
+
+def lowerings_found(rules: RuleSet, truth: PlantedTruth) -> int:
+    """How many of the exception unit's *lowering* exceptions are exception rules
+    (``SearchConfig.exceptions``): ``i=e, input_1(i)=p`` concluding the general level p,
+    which earns the exception unit nothing."""
+    found = {(frozenset(r.premise), r.level) for r in rules if r.exception}
+    return sum(
+        (frozenset({NeuronPredicate(e), InputPredicate(1, p)}), p) in found
+        for e, p, _ in truth.exceptions
+    )
+
+
+def exception_acted(rules: RuleSet, vocabulary: Vocabulary, truth: PlantedTruth) -> int:
+    """In how many phases the exception unit's greedy output (the most specific rules, as
+    a :class:`~.neuron.LogicNeuron` decides) is its exception's level, whatever the other
+    inputs."""
+    index = RuleIndex(rules, vocabulary, use_roots=False)
+    e = truth.exceptions[0][0] - 1
+    acted = 0
+    for _, p, lv in truth.exceptions:
+        rest = itertools.product(*map(range, vocabulary.input_sizes[1:]))
+        values = [index.values(e, (p, *x))[0] for x in rest]
+        acted += all(not np.isnan(v[lv]) and np.nanargmax(v) == lv for v in values)
+    return acted
 
 
 def noise_rules(rules: RuleSet, truth: PlantedTruth) -> int:

@@ -79,6 +79,7 @@ class Rule:
     maximal: bool = False
     children: list[int] = field(default_factory=list)
     root: bool = False  # a kept-apart module's own root ``∀i (i=j, Y(i) → r)``
+    exception: bool = False  # accepted for a significantly *lower* estimate (a leaf)
 
     def __post_init__(self) -> None:
         self.premise = _canonical(self.premise)
@@ -209,6 +210,12 @@ class Rule:
             )
         elif self.is_root:
             text += " It is a root: the most general rule for this output."
+        elif self.exception:
+            text += (
+                f" It is an exception to rule #{self.parent}: this module's own records earn "
+                f"less (one-sided p={self.p_value:.3g}) than the rule predicts, and less than "
+                "every sub-rule, so for this module it replaces the rule's prediction."
+            )
         else:
             text += (
                 f" It refines rule #{self.parent} and was accepted because its estimate is "
@@ -233,6 +240,7 @@ class Rule:
             "scope": self.scope,
             "maximal": self.maximal,
             **({"root": True} if self.root else {}),
+            **({"exception": True} if self.exception else {}),
         }
 
     @classmethod
@@ -250,7 +258,7 @@ class Rule:
             if not isinstance(concl, OutputPredicate):
                 raise ValueError(f"conclusion {concl} must be an output predicate")
             p_value, parent = d.get("p_value"), d.get("parent")
-            for key in ("maximal", "root"):
+            for key in ("maximal", "root", "exception"):
                 if not isinstance(d.get(key, False), bool):
                     raise TypeError(f"{key}={d[key]!r} must be true or false")
             return cls(
@@ -264,6 +272,7 @@ class Rule:
                 id=rid,
                 maximal=d.get("maximal", False),
                 root=d.get("root", False),
+                exception=d.get("exception", False),
             )
         except (TypeError, ValueError) as exc:
             raise type(exc)(f"rule #{rid}: {exc}") from None
@@ -382,7 +391,7 @@ class RuleSet:
 
         def walk(r: Rule, depth: int) -> None:
             p = "" if r.p_value is None else f"  p={r.p_value:.2g}"
-            mark = " *" if r.maximal else ""
+            mark = " *" if r.maximal else " !" if r.exception else ""
             lines.append(
                 f"{'  ' * depth}#{r.id} {r}  [{r.scope}, n={r.n_records}, "
                 f"support={r.support:.1f}{p}]{mark}"
@@ -393,7 +402,14 @@ class RuleSet:
         for r in self.roots():
             if r.children or show_roots_without_children:
                 walk(r, 0)
-        lines.append("(* = maximally specific)")
+        lines.append(
+            "(* = maximally specific"
+            + (
+                ", ! = an exception: lower for its module)"
+                if any(r.exception for r in self)
+                else ")"
+            )
+        )
         return "\n".join(lines)
 
     __str__ = tree

@@ -35,6 +35,7 @@ from multiped_lite.limits import check_choice
 __all__ = ["TESTS", "GroupComparison", "compare_groups", "compare_sums"]
 
 TESTS = ("mannwhitney", "welch", "fisher")
+ALTERNATIVES = ("greater", "less")
 
 
 @dataclass
@@ -48,7 +49,7 @@ class GroupComparison:
     mean1: np.ndarray  # mean of the test values (ranks, rewards or 0/1)
     mean0: np.ndarray
     stat: np.ndarray  # t statistic (nan where not computable)
-    p_value: np.ndarray  # one-sided, H1: group 1 > group 0
+    p_value: np.ndarray  # one-sided, H1: group 1 > group 0 (``alternative="less"``: <)
 
 
 def mask_product(K: np.ndarray, G: np.ndarray) -> np.ndarray:
@@ -70,6 +71,7 @@ def compare_groups(
     test: str = "mannwhitney",
     shift: float = 0.0,
     rows: np.ndarray | None = None,
+    alternative: str = "greater",
 ) -> GroupComparison:
     """Compare two groups of records given as cell masks ``K1``, ``K0`` (m x cells).
 
@@ -77,7 +79,8 @@ def compare_groups(
     ``G_xy[a, b] = Σ_c x_a(c) y_b(c)`` over cycles c, where n_a(c) counts the records of cell
     a in cycle c and v_a(c) sums their values (diagonal Gram matrices = independent records).
     ``shift`` is the value added back to means (the centering constant, used by Fisher).
-    ``rows``: compute p-values only for these rows (others get p = 1).
+    ``rows``: compute p-values only for these rows (others get p = 1). ``alternative``:
+    ``"greater"`` (H1: group 1 earns more) or ``"less"`` (an exception, see SPISearch).
     """
     check_choice(test, "test", TESTS)
     n1, n0 = K1 @ cnt, K0 @ cnt
@@ -91,7 +94,7 @@ def compare_groups(
     # G_vn[a, b] = Σ_c v_a n_b: Σ_c s1 n1, Σ_c s0 n0, Σ_c s1 n0, Σ_c s0 n1
     b = (rd(S1vn, K1), rd(S0vn, K0), rd(S1vn, K0), rd(S0vn, K1))
     a = (rd(S1vv, K1), rd(mask_product(K0, G_vv), K0), rd(S1vv, K0))
-    return compare_sums(n1, n0, K1 @ sum_v, K0 @ sum_v, q, b, a, test, shift, rows)
+    return compare_sums(n1, n0, K1 @ sum_v, K0 @ sum_v, q, b, a, test, shift, rows, alternative)
 
 
 def compare_sums(
@@ -105,6 +108,7 @@ def compare_sums(
     test: str = "mannwhitney",
     shift: float = 0.0,
     rows: np.ndarray | None = None,
+    alternative: str = "greater",
 ) -> GroupComparison:
     """The tests of :func:`compare_groups` from the per-cycle sums of the two groups.
 
@@ -114,6 +118,8 @@ def compare_sums(
     Σ_c s0 n1)``, ``a = (Σ_c s1², Σ_c s0², Σ_c s1 s0)``; arrays over the compared rows.
     """
     check_choice(test, "test", TESTS)
+    check_choice(alternative, "alternative", ALTERNATIVES)
+    sign = 1.0 if alternative == "greater" else -1.0
     q11, q00, q10 = q
     b11, b00, b10, b01 = b
     a11, a00, a10 = a
@@ -139,20 +145,23 @@ def compare_sums(
         for k in np.flatnonzero(ok):
             # design effect from the plain sandwich (= 1 exactly for independent records)
             raw1, raw0 = max(uu1[k], 0) / n1[k] ** 2, max(uu0[k], 0) / n0[k] ** 2
-            p[k] = _fisher_rao_scott(n1[k], n0[k], m1[k] + shift, m0[k] + shift, raw1, raw0)
+            p[k] = _fisher_rao_scott(
+                n1[k], n0[k], m1[k] + shift, m0[k] + shift, raw1, raw0, alternative
+            )
     else:
         dof = np.maximum(np.minimum(eff1, eff0) - 1, 1.0)
         # groups that never differ (e.g. modules acting together with shared rewards) give
         # a zero variance up to rounding: decide those by the sign of a non-trivial gap
         zero = ok & (var <= 1e-24)
         live = ok & ~zero
-        p[live] = stats.t.sf(t[live], dof[live])
-        p[zero] = np.where(m1[zero] - m0[zero] > 1e-9, 0.0, 1.0)
+        p[live] = stats.t.sf(sign * t[live], dof[live])
+        p[zero] = np.where(sign * (m1[zero] - m0[zero]) > 1e-9, 0.0, 1.0)
     return GroupComparison(n1, n0, eff1, eff0, m1 + shift, m0 + shift, t, p)
 
 
-def _fisher_rao_scott(n1, n0, p1, p0, v1, v0) -> float:
-    """Right-tailed Fisher exact test on design-effect deflated counts."""
+def _fisher_rao_scott(n1, n0, p1, p0, v1, v0, alternative="greater") -> float:
+    """One-tailed Fisher exact test on design-effect deflated counts (right-tailed unless
+    ``alternative="less"``)."""
 
     def effective(n, p, v):
         naive = p * (1 - p) / n
@@ -165,4 +174,4 @@ def _fisher_rao_scott(n1, n0, p1, p0, v1, v0) -> float:
     a0, b0 = effective(n0, p0, v0)
     if a1 + b1 == 0 or a0 + b0 == 0:
         return 1.0
-    return float(stats.fisher_exact([[a1, b1], [a0, b0]], alternative="greater")[1])
+    return float(stats.fisher_exact([[a1, b1], [a0, b0]], alternative=alternative)[1])

@@ -71,6 +71,7 @@ class _Node:
     p: float | None
     parent_key: tuple | None
     level: int
+    exception: bool = False
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,7 @@ class _Tested:
     row: int  # position among the level's candidates
     parent: tuple  # key of the parent rule
     screened: bool  # beats the parent and every sub-rule: worth a significance test
+    lower: bool = False  # screened as an exception: below the parent and every sub-rule
 
 
 def bh_cutoff(p_values: np.ndarray, m: int, q: float) -> float:
@@ -376,6 +378,7 @@ class _Fit:
         self.separate = ev.separate
         self.est: dict[tuple, tuple[float, float]] = {}  # rule key -> (records, estimate)
         self.accepted: dict[tuple, _Node] = {}
+        self.exceptions: dict[tuple, _Node] = {}  # leaves, never parents
         self.tested: set[tuple] = set()
         self.n_candidates = self.n_tests = self.n_fdr_rejected = 0
         self.open: list[_Candidate] = []  # within the base depth: the rules to refine next
@@ -440,9 +443,12 @@ class _Fit:
             n_k, e_k = self.est[k]
             c = cands[k]
             sup, p = float(support[j]), float(p_value[j])
-            node = _Node(c.premise, c.conclusion, n_k, e_k, sup, p, t.parent, level)
-            self.accepted[k] = node
-            new.append(node)
+            node = _Node(c.premise, c.conclusion, n_k, e_k, sup, p, t.parent, level, t.lower)
+            if t.lower:
+                self.exceptions[k] = node
+            else:
+                self.accepted[k] = node
+                new.append(node)
         return new
 
     def _significant(self, p_value: np.ndarray, enough: list[int], m: int) -> list[int]:
@@ -488,6 +494,7 @@ class _Fit:
         records, and whether each beats the parent and every sub-rule."""
         est, acc, order = self.est, self.accepted, self.search._order
         deep = self.search.base_depth > 1
+        exceptions = self.search.exceptions
         out = []
         for idx, k in enumerate(keys):
             n_k, e_k = est[k]
@@ -502,9 +509,20 @@ class _Fit:
             if est[par][0] - n_k <= 0:
                 continue  # same coverage as the parent: nothing to compare
             tol = 1e-12 * max(1.0, abs(e_k))  # "strictly higher" beyond rounding
-            screened = e_k > acc[par].est + self.search.min_gain + tol and all(
+            gain = self.search.min_gain
+            screened = e_k > acc[par].est + gain + tol and all(
                 e_k > est[g][1] + tol for g in gens[k]
             )
+            shared = [g for g in gens[k] if g in acc and _neuron_of(g[0]) is None]
+            if not screened and exceptions and shared and _neuron_of(k[0]) is not None:
+                # a module's exception to a shared rule: below the lowest accepted shared
+                # sub-rule (the hardest comparison) and below every sub-rule
+                low = min(shared, key=lambda g: (acc[g].est, order(*g)))
+                if est[low][0] - n_k > 0 and (
+                    e_k < acc[low].est - gain - tol and all(e_k < est[g][1] - tol for g in gens[k])
+                ):
+                    out.append(_Tested(idx, low, True, lower=True))
+                    continue
             out.append(_Tested(idx, par, screened))
         return out
 
@@ -547,7 +565,10 @@ class _Fit:
             sel = np.flatnonzero(ok & np.array([tested[j].screened for j in js]))
             if not len(sel):
                 continue
-            p_sel = split.p_values(sel)
+            low = np.array([tested[js[q]].lower for q in sel], bool)
+            p_sel = split.p_values(sel[~low])
+            if low.any():
+                p_sel[sel[low]] = split.p_values(sel[low], "less")[sel[low]]
             for q in sel:
                 p_value[js[q]] = p_sel[q]
                 enough.append(js[q])
@@ -558,10 +579,13 @@ class _Fit:
         """The accepted rules; ids: roots first, then by level, output symbol, premise."""
         order = self.search._order
         nodes = sorted(
-            self.accepted.values(), key=lambda nd: (nd.level, *order(nd.premise, nd.conclusion))
+            [*self.accepted.values(), *self.exceptions.values()],
+            key=lambda nd: (nd.level, *order(nd.premise, nd.conclusion)),
         )
         ids = {_key(nd.premise, nd.conclusion): k for k, nd in enumerate(nodes)}
-        has_child = {nd.parent_key for nd in nodes if nd.parent_key is not None}
+        has_child = {
+            nd.parent_key for nd in nodes if nd.parent_key is not None and not nd.exception
+        }
         return [
             Rule(
                 premise=nd.premise,
@@ -572,8 +596,13 @@ class _Fit:
                 p_value=nd.p,
                 parent=None if nd.parent_key is None else ids[nd.parent_key],
                 id=k,
-                maximal=(nd.level > 0 and _key(nd.premise, nd.conclusion) not in has_child),
+                maximal=(
+                    nd.level > 0
+                    and not nd.exception
+                    and _key(nd.premise, nd.conclusion) not in has_child
+                ),
                 root=(nd.level == 0 and bool(nd.premise)),
+                exception=nd.exception,
             )
             for k, nd in enumerate(nodes)
         ]

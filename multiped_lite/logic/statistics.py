@@ -452,7 +452,7 @@ class Split:
         with np.errstate(divide="ignore", invalid="ignore"):
             self.support = np.where(q11 > 0, self.n1**2 / q11, 0.0)
 
-    def compare(self, rows: np.ndarray) -> GroupComparison:
+    def compare(self, rows: np.ndarray, alternative: str = "greater") -> GroupComparison:
         """The one-sided test of the refinements ``rows`` against the rest of the parent."""
         A1, A0 = self.A1[:, rows], self.A0[:, rows]
         k = len(rows)
@@ -465,10 +465,13 @@ class Split:
         K0 = 1.0 - K1
         s1, s0 = (K1 @ self.sum_v)[rows], (K0 @ self.sum_v)[rows]
         n0 = (K0 @ self.cnt)[rows]
-        return compare_sums(self.n1[rows], n0, s1, s0, q, b, a, self.test, self.shift)
+        n1 = self.n1[rows]
+        return compare_sums(n1, n0, s1, s0, q, b, a, self.test, self.shift, None, alternative)
 
-    def p_values(self, rows: np.ndarray) -> np.ndarray:
-        """One-sided p-values of the rows ``rows`` (1 for the others)."""
+    def p_values(self, rows: np.ndarray, alternative: str = "greater") -> np.ndarray:
+        """One-sided p-values of the rows ``rows`` (1 for the others); ``alternative="less"``:
+        H1 the refinement earns less (an exception)."""
         p = np.ones(len(self.n1))
-        p[rows] = self.compare(rows).p_value
+        if len(rows):
+            p[rows] = self.compare(rows, alternative).p_value
         return p

@@ -166,14 +166,15 @@ class _GramSplit:
         self.ev, self.K1, self.blk = ev, K1, ev.block(idx)
         self.support = ev.support(K1, self.blk)
 
-    def compare(self, rows: np.ndarray) -> GroupComparison:
+    def compare(self, rows: np.ndarray, alternative: str = "greater") -> GroupComparison:
         """All rows compared, p-values computed for ``rows`` only (1 for the others)."""
         blk, K1 = self.blk, self.K1
         G = (blk["G_vv"], blk["G_vn"], blk["G_nn"])
+        ev = self.ev
         return compare_groups(
-            K1, 1.0 - K1, blk["cnt"], blk["sum_v"], *G, self.ev.test, self.ev.shift, rows=rows
+            K1, 1.0 - K1, blk["cnt"], blk["sum_v"], *G, ev.test, ev.shift, rows, alternative
         )
 
-    def p_values(self, rows: np.ndarray) -> np.ndarray:
+    def p_values(self, rows: np.ndarray, alternative: str = "greater") -> np.ndarray:
         """One-sided p-values of the rows ``rows`` (1 for the others)."""
-        return self.compare(rows).p_value
+        return self.compare(rows, alternative).p_value
