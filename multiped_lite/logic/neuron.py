@@ -183,6 +183,7 @@ class LogicNeuron:
             lines.append(
                 f"  {sym:>8}: "
                 + ("no applicable rule" if r is None else f"r={v:.4g} by #{r.id} {r.formula}")
+                + (" (an exception)" if r is not None and r.exception else "")
             )
         return "\n".join(lines)
 

@@ -187,7 +187,8 @@ class Rule:
         p = "root" if self.p_value is None else f"p={self.p_value:.3g}"
         par = "" if self.parent is None else f", parent #{self.parent}"
         return (
-            f"Rule #{self.id}: {self} [{self.scope}, {self.n_records} records, "
+            f"Rule #{self.id}: {self} [{self.scope}{', exception' if self.exception else ''}, "
+            f"{self.n_records} records, "
             f"support {self.support:.1f}, {p}{par}]"
         )
 
