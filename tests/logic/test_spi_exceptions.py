@@ -78,8 +78,11 @@ def test_both_tails_of_the_cluster_test_add_up_to_one():
     """Independent records (one per cycle), group means shifted both ways."""
     rng = np.random.default_rng(0)
     samples = [(rng.normal(d, 1, 12), rng.normal(0, 1, 15)) for d in np.linspace(-2, 2, 9)]
-    x = [np.array(v) for v in zip(*[(a.size, a.sum(), (a**2).sum()) for a, _ in samples])]
-    y = [np.array(v) for v in zip(*[(b.size, b.sum(), (b**2).sum()) for _, b in samples])]
+
+    def sums(group):
+        return [np.array([f(a) for a in group]) for f in (np.size, np.sum, lambda a: a @ a)]
+
+    x, y = sums([a for a, _ in samples]), sums([b for _, b in samples])
     zero = np.zeros(len(samples))
     args = (x[0], y[0], x[1], y[1], (x[0], y[0], zero), (x[1], y[1], zero, zero))
     args += ((x[2], y[2], zero), "welch")
