@@ -513,18 +513,28 @@ class _Fit:
             screened = e_k > acc[par].est + gain + tol and all(
                 e_k > est[g][1] + tol for g in gens[k]
             )
-            shared = [g for g in gens[k] if g in acc and _neuron_of(g[0]) is None]
-            if not screened and exceptions and shared and _neuron_of(k[0]) is not None:
-                # a module's exception to a shared rule: below the lowest accepted shared
-                # sub-rule (the hardest comparison) and below every sub-rule
-                low = min(shared, key=lambda g: (acc[g].est, order(*g)))
-                if est[low][0] - n_k > 0 and (
-                    e_k < acc[low].est - gain - tol and all(e_k < est[g][1] - tol for g in gens[k])
-                ):
+            if not screened and exceptions and _neuron_of(k[0]) is not None:
+                low = self._exception_parent(k, gens[k], tol)
+                if low is not None:
                     out.append(_Tested(idx, low, True, lower=True))
                     continue
             out.append(_Tested(idx, par, screened))
         return out
+
+    def _exception_parent(self, k: tuple, gens: list[tuple], tol: float) -> tuple | None:
+        """The shared rule that the module rule `k` is an exception to: its accepted sub-rule
+        naming no neuron with the lowest estimate (the hardest comparison), when `k` covers
+        fewer records, estimates below it by more than ``min_gain`` and below every sub-rule
+        (beyond rounding, `tol`); else None."""
+        est, acc = self.est, self.accepted
+        shared = [g for g in gens if g in acc and _neuron_of(g[0]) is None]
+        if not shared:
+            return None
+        low = min(shared, key=lambda g: (acc[g].est, self.search._order(*g)))
+        n_k, e_k = est[k]
+        if est[low][0] - n_k <= 0 or not e_k < acc[low].est - self.search.min_gain - tol:
+            return None
+        return low if all(e_k < est[g][1] - tol for g in gens) else None
 
     def _accepted_above(self, gens: list[tuple]) -> list[tuple]:
         """The accepted rules among the generalizations of the rules ``gens``, all the way

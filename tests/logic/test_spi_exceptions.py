@@ -153,3 +153,14 @@ def test_an_exception_that_keeps_a_module_from_a_shared_rule_decides_its_cell():
     assert found["module"] == [
         {"id": 8, "scope": "module 1", "rule": str(exc), "cells": [[[0, 0], 1]], "exception": True}
     ]
+
+
+@pytest.mark.parametrize("test", ["mannwhitney", "welch"])
+def test_exceptions_agree_between_the_evidence_backends(test):
+    voc, exp, _ = exception_data(6000, noise_input=True, random_state=1)
+    kw = dict(exceptions=True, base_depth=2, fdr="bh", alpha=0.1, test=test)
+    a = SPISearch(voc, **kw).fit(exp).rules_
+    b = SPISearch(voc, incremental=False, **kw).fit(exp).rules_
+    assert [(r.formula, r.exception) for r in a] == [(r.formula, r.exception) for r in b]
+    assert sum(r.exception for r in a) >= 2
+    assert np.allclose([r.p_value or 0 for r in a], [r.p_value or 0 for r in b])
