@@ -12,7 +12,9 @@ phases, every other module plays one level per phase. The search (`search_class`
    (`warmup`, `min_ticks`); the best of each cycle is that cycle's start;
 3. the starts — every cycle's best, plus `extra_starts` (the lite model's best gaits, the
    healthy robot's gait mirrored for a fault) — measured at full length, and the best
-   `refine_top` refined per module by coordinate ascent (one phase of one module at a time).
+   `refine_top` refined per module by coordinate ascent (one phase of one module at a time;
+   the 3D default refines 14, as many as there are module-1 cycles of up to 3 ticks: with
+   4 the healthy robot's oracle was 10% low).
 
 The oracle is the fastest gait measured at full length. Each step is a list of independent
 tasks run over `n_jobs` processes (joblib, loky backend; each worker builds its own env and

@@ -78,7 +78,8 @@ BULLET_SETTINGS = dict(
     screen_warmup=6,  # the typed screening: 6 ticks of warm-up, >= 6 measured
     screen_min_ticks=6,
     screen_keep=2,  # each cycle's best 2 screened gaits measured at full length
-    refine_top=4,  # starts refined per module
+    refine_top=14,  # starts refined per module: as many as there are module-1 cycles (with 4
+    # the search missed a per-module gait of another cycle 10% faster, 0.1272 vs 0.1159 BL/s)
     warmup=12,
     min_ticks=24,
     seed=0,
