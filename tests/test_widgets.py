@@ -235,3 +235,16 @@ def test_widgets_follow_a_network_that_keeps_learning():
     assert {d["formula"] for d in ins.rows(scope="module")} >= {SPECIFIC_0}
     assert ins.rule_w.value is not None and "specialization chain" in ins.detail.value
     assert "#" in view.grid.value and any(c["rule"] is not None for c in view.cells().values())
+
+
+def test_inspector_marks_exceptions():
+    """Rules searched with exceptions: the exception rules are listed and marked."""
+    from multiped_lite.logic import SPISearch
+    from multiped_lite.logic.planted import exception_data
+
+    voc, exp, _ = exception_data(16000, random_state=0)
+    rules = SPISearch(voc, exceptions=True, fdr="bh", base_depth=2).fit(exp).rules_
+    ins = RuleInspector(rules, exp)
+    rows = [d for d in ins.rows(scope="module") if d.get("exception")]
+    assert len(rows) >= 4 and all(d["scope"] == "module 3" for d in rows)
+    assert ins.table.value.count(">exception<") == sum(r.exception for r in rules)
