@@ -225,7 +225,7 @@ def _xfail(measured: str):
         pytest.param(
             "every gait faster",
             True,
-            marks=_xfail("measured 20/29 fast gaits within +-20% (lite oracle gait +58%)"),
+            marks=_xfail("measured 19/28 fast gaits within +-20% (lite oracle gait +58%)"),
             id="fast-gaits-within-20-percent",
         ),
         pytest.param("Spearman", False, id="spearman-at-least-0.9"),
@@ -238,13 +238,13 @@ def _xfail(measured: str):
         pytest.param(
             "SLSLSL: the lite oracle's gait",
             True,
-            marks=_xfail("measured 81% (0.0943 of 0.1159 BL/s in 3D)"),
+            marks=_xfail("measured 74% (0.0943 of 0.1272 BL/s in 3D)"),
             id="lite-oracle-gait-90-percent-of-3d-oracle",
         ),
         pytest.param(
             "SLSLSL: the two oracles",
             True,
-            marks=_xfail("measured 14% apart on lite, 19% in 3D"),
+            marks=_xfail("measured 21% apart on lite, 26% in 3D"),
             id="oracles-within-5-percent",
         ),
     ],
