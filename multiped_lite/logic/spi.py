@@ -20,7 +20,7 @@ The parent is the accepted sub-rule with the highest estimate (the hardest compa
 Accepted rules are refined further; rules without accepted refinements are maximally
 specific. The result (``rules_``) is a :class:`~.rules.RuleSet` in a deterministic order.
 
-Two options of :class:`~.options.SearchConfig` widen this scheme (both off by default):
+Three options of :class:`~.options.SearchConfig` widen this scheme (all off by default):
 
 - ``base_depth=d > 1``: every conjunction of up to d predicates is a candidate, not only
   the refinements of accepted rules (as Vityaev and Pak's probconcepts starts). An
@@ -30,6 +30,11 @@ Two options of :class:`~.options.SearchConfig` widen this scheme (both off by de
 - ``fdr="bh"``: the candidates of one level are decided together by the Benjamini-Hochberg
   procedure at level ``alpha`` instead of each at ``alpha``, so among the hundreds of
   candidates of a search the expected share of false acceptances stays below ``alpha``.
+- ``exceptions=True``: the refinement ``i=j`` of an accepted shared (general or type) rule
+  is also accepted when module j earns significantly *less* (conditions 1-4 turned round:
+  an estimate below its lowest shared parent's and every sub-rule's, the one-sided test
+  "less"). An exception is a leaf (``Rule.exception``) that, for module j, replaces the
+  shared rule's prediction (see :mod:`.index`).
 """
 
 from __future__ import annotations
@@ -491,7 +496,8 @@ class _Fit:
         """The candidates with a parent (the accepted sub-rule with the highest estimate;
         with a base depth > 1, whose conjunctions may have no accepted sub-rule, the best
         accepted rule more general at any depth, at worst the root) that covers more
-        records, and whether each beats the parent and every sub-rule."""
+        records, and whether each beats the parent and every sub-rule (with ``exceptions``
+        a module rule below its shared parent is tested against it the other way)."""
         est, acc, order = self.est, self.accepted, self.search._order
         deep = self.search.base_depth > 1
         exceptions = self.search.exceptions
