@@ -49,8 +49,9 @@ class RuleIndex:
         R, n = len(ent), voc.n_neurons
         self.ranked = [e[0] for e in ent]
         self.ranked_values = np.array([r.estimate for r in self.ranked], float)
-        # an exception only corrects a level that another rule predicts
-        self.counts = np.array([not r.exception for r in self.ranked], bool)
+        # an exception only corrects a level that another rule predicts (None: no exception)
+        counts = np.array([not r.exception for r in self.ranked], bool)
+        self.counts = None if counts.all() else counts
         self.cond_on = np.zeros((R, voc.n_inputs), bool)
         self.cond_value = np.zeros((R, voc.n_inputs), np.int64)
         self.scope = np.zeros((R, n), bool)  # the rule speaks about neuron i
@@ -90,7 +91,8 @@ class RuleIndex:
         ranked = self.ranked
         if not ranked:
             hit = np.zeros((1, *hit.shape[1:]), bool)
-        found = (hit & self.counts[:, None, None]).any(axis=0) if ranked else hit.any(axis=0)
+        counts = self.counts
+        found = (hit if counts is None else hit & counts[:, None, None]).any(axis=0)
         first = hit.argmax(axis=0)
         vals = np.where(found, self.ranked_values[first] if ranked else 0.0, np.nan)
         for i in range(voc.n_neurons):

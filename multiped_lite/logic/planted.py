@@ -33,7 +33,7 @@ import numpy as np
 from multiped_lite.limits import check_int, check_real
 
 from .experience import Experience
-from .index import RuleIndex
+from .neuron import LogicNeuron
 from .predicates import InputPredicate, NeuronPredicate, Vocabulary
 from .rules import RuleSet
 
@@ -103,38 +103,37 @@ def exception_data(
     return voc, exp, truth
 
 
+def _found(rules: RuleSet, cells, exception: bool) -> int:
+    """How many rules ``i=e, input_1(i)=p`` concluding level lv, for ``(e, p, lv)`` in
+    `cells`, are in `rules` as exception rules (`exception`) or as the other accepted ones."""
+    found = {(frozenset(r.premise), r.level) for r in rules.accepted() if r.exception == exception}
+    return sum(
+        (frozenset({NeuronPredicate(e), InputPredicate(1, p)}), lv) in found for e, p, lv in cells
+    )
+
+
 def exceptions_found(rules: RuleSet, truth: PlantedTruth) -> int:
     """How many planted exceptions are accepted rules (premise exactly ``i=e`` and
     ``input_1(i)=p``, concluding the exception's level)."""
-    found = {(frozenset(r.premise), r.level) for r in rules.accepted() if not r.exception}
-    return sum(
-        (frozenset({NeuronPredicate(e), InputPredicate(1, p)}), lv) in found
-        for e, p, lv in truth.exceptions
-    )
+    return _found(rules, truth.exceptions, exception=False)
 
 
 def lowerings_found(rules: RuleSet, truth: PlantedTruth) -> int:
     """How many of the exception unit's *lowering* exceptions are exception rules
     (``SearchConfig.exceptions``): ``i=e, input_1(i)=p`` concluding the general level p,
     which earns the exception unit nothing."""
-    found = {(frozenset(r.premise), r.level) for r in rules if r.exception}
-    return sum(
-        (frozenset({NeuronPredicate(e), InputPredicate(1, p)}), p) in found
-        for e, p, _ in truth.exceptions
-    )
+    return _found(rules, [(e, p, p) for e, p, _ in truth.exceptions], exception=True)
 
 
 def exception_acted(rules: RuleSet, vocabulary: Vocabulary, truth: PlantedTruth) -> int:
-    """In how many phases the exception unit's greedy output (the most specific rules, as
-    a :class:`~.neuron.LogicNeuron` decides) is its exception's level, whatever the other
-    inputs."""
-    index = RuleIndex(rules, vocabulary, use_roots=False)
-    e = truth.exceptions[0][0] - 1
+    """In how many phases the exception unit's greedy output (`LogicNeuron.greedy`) is its
+    exception's level, whatever the other inputs."""
+    neuron = LogicNeuron(truth.exceptions[0][0] - 1, vocabulary, rules)
     acted = 0
     for _, p, lv in truth.exceptions:
         rest = itertools.product(*map(range, vocabulary.input_sizes[1:]))
-        values = [index.values(e, (p, *x))[0] for x in rest]
-        acted += all(not np.isnan(v[lv]) and np.nanargmax(v) == lv for v in values)
+        decisions = [neuron.greedy((p, *x)) for x in rest]
+        acted += all(d.reason == "rule" and d.level == lv for d in decisions)
     return acted
 
 

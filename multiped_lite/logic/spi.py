@@ -515,8 +515,7 @@ class _Fit:
             if est[par][0] - n_k <= 0:
                 continue  # same coverage as the parent: nothing to compare
             tol = 1e-12 * max(1.0, abs(e_k))  # "strictly higher" beyond rounding
-            gain = self.search.min_gain
-            screened = e_k > acc[par].est + gain + tol and all(
+            screened = e_k > acc[par].est + self.search.min_gain + tol and all(
                 e_k > est[g][1] + tol for g in gens[k]
             )
             if not screened and exceptions and _neuron_of(k[0]) is not None:
@@ -582,9 +581,10 @@ class _Fit:
             if not len(sel):
                 continue
             low = np.array([tested[js[q]].lower for q in sel], bool)
-            p_sel = split.p_values(sel[~low])
-            if low.any():
-                p_sel[sel[low]] = split.p_values(sel[low], "less")[sel[low]]
+            p_sel = np.ones(len(js))
+            for rows, alternative in ((sel[~low], "greater"), (sel[low], "less")):
+                if len(rows):  # (exceptions: the test the other way)
+                    p_sel[rows] = split.p_values(rows, alternative)[rows]
             for q in sel:
                 p_value[js[q]] = p_sel[q]
                 enough.append(js[q])

@@ -472,6 +472,5 @@ class Split:
         """One-sided p-values of the rows ``rows`` (1 for the others); ``alternative="less"``:
         H1 the refinement earns less (an exception)."""
         p = np.ones(len(self.n1))
-        if len(rows):
-            p[rows] = self.compare(rows, alternative).p_value
+        p[rows] = self.compare(rows, alternative).p_value
         return p
